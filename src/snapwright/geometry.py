@@ -1,0 +1,132 @@
+"""Small geometric helpers shared by synthesis and evaluation: planes, triangulation, welding."""
+
+from __future__ import annotations
+
+import mapbox_earcut
+import numpy as np
+from scipy.spatial import cKDTree
+
+from snapwright.io.mesh import PolygonMesh
+
+
+def newell_normal(ring: np.ndarray) -> np.ndarray:
+    """Unit normal of a (k, 3) polygon by Newell's method (robust for concave rings)."""
+    nxt = np.roll(ring, -1, axis=0)
+    normal = np.array([np.sum((ring[:, 1] - nxt[:, 1]) * (ring[:, 2] + nxt[:, 2])),
+                       np.sum((ring[:, 2] - nxt[:, 2]) * (ring[:, 0] + nxt[:, 0])),
+                       np.sum((ring[:, 0] - nxt[:, 0]) * (ring[:, 1] + nxt[:, 1]))])
+    length = np.linalg.norm(normal)
+    return normal / length if length > 0 else normal
+
+
+def plane_frame(normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Two unit vectors (u, v) with u x v = normal; u horizontal for non-horizontal planes."""
+    normal = np.asarray(normal, dtype=np.float64)
+    up = np.array([0.0, 0.0, 1.0])
+    u = np.cross(up, normal)
+    if np.linalg.norm(u) < 1e-9:          # horizontal plane: u along x
+        u = np.array([1.0, 0.0, 0.0]) if normal[2] > 0 else np.array([-1.0, 0.0, 0.0])
+    u /= np.linalg.norm(u)
+    v = np.cross(normal, u)
+    return u, v
+
+
+def triangulate_polygon(ring: np.ndarray) -> np.ndarray:
+    """(t, 3) vertex indices into ``ring`` (k, 3) by ear clipping in the polygon's plane.
+
+    Concave polygons are triangulated correctly, not fanned.  Degenerate rings
+    (zero area) give no triangles.
+    """
+    normal = newell_normal(ring)
+    if not normal.any():
+        return np.zeros((0, 3), dtype=np.int64)
+    u, v = plane_frame(normal)
+    flat = np.column_stack([ring @ u, ring @ v])
+    triangles = mapbox_earcut.triangulate_float64(flat, np.array([len(ring)], dtype=np.uint32))
+    return np.asarray(triangles, dtype=np.int64).reshape(-1, 3)
+
+
+def triangulate_mesh(mesh: PolygonMesh) -> tuple[np.ndarray, np.ndarray]:
+    """All faces as triangles: ((T, 3) vertex indices, (T,) index of the source face)."""
+    triangles, sources = [], []
+    for i, face in enumerate(mesh.faces):
+        local = triangulate_polygon(mesh.vertices[face])
+        triangles.append(face[local])
+        sources.append(np.full(len(local), i))
+    if not triangles:
+        return np.zeros((0, 3), dtype=np.int64), np.zeros(0, dtype=np.int64)
+    return np.concatenate(triangles).reshape(-1, 3), np.concatenate(sources)
+
+
+def weld(mesh: PolygonMesh, tolerance: float) -> PolygonMesh:
+    """Merge vertices closer than ``tolerance``; drop repeated corners that welding creates."""
+    if len(mesh.vertices) == 0:
+        return mesh
+    pairs = cKDTree(mesh.vertices).query_pairs(tolerance, output_type="ndarray")
+    parent = np.arange(len(mesh.vertices))
+    for a, b in sorted(map(tuple, pairs)):
+        ra, rb = _root(parent, a), _root(parent, b)
+        parent[max(ra, rb)] = min(ra, rb)
+    roots = np.array([_root(parent, i) for i in range(len(parent))])
+    used, remap = np.unique(roots, return_inverse=True)
+    faces, groups, objects = [], [], []
+    for face, group, obj in zip(mesh.faces, mesh.groups, mesh.objects):
+        ring = remap[face]
+        ring = ring[np.r_[True, ring[1:] != ring[:-1]]]
+        if len(ring) > 1 and ring[0] == ring[-1]:
+            ring = ring[:-1]
+        if len(ring) >= 3:
+            faces.append(ring)
+            groups.append(group)
+            objects.append(obj)
+    return PolygonMesh(mesh.vertices[used], faces, groups, objects)
+
+
+def _root(parent: np.ndarray, i: int) -> int:
+    while parent[i] != i:
+        parent[i] = parent[parent[i]]
+        i = parent[i]
+    return int(i)
+
+
+def conform(mesh: PolygonMesh, tolerance: float) -> tuple[PolygonMesh, int]:
+    """Insert every vertex lying on a face edge into that edge (removes T-junctions).
+
+    Returns the conforming mesh and the number of vertices inserted.
+    """
+    tree = cKDTree(mesh.vertices)
+    inserted = 0
+    faces = []
+    for face in mesh.faces:
+        ring: list[int] = []
+        for a, b in zip(face, np.roll(face, -1)):
+            ring.append(int(a))
+            pa, pb = mesh.vertices[a], mesh.vertices[b]
+            edge = pb - pa
+            length = np.linalg.norm(edge)
+            if length <= tolerance:
+                continue
+            near = tree.query_ball_point((pa + pb) / 2, length / 2 + tolerance)
+            candidates = []
+            for c in near:
+                if c in (a, b):
+                    continue
+                t = np.dot(mesh.vertices[c] - pa, edge) / length ** 2
+                if tolerance / length < t < 1 - tolerance / length and \
+                        np.linalg.norm(pa + t * edge - mesh.vertices[c]) <= tolerance:
+                    candidates.append((t, c))
+            for _, c in sorted(candidates):
+                ring.append(int(c))
+                inserted += 1
+        faces.append(np.array(ring))
+    return PolygonMesh(mesh.vertices, faces, list(mesh.groups), list(mesh.objects)), inserted
+
+
+def edge_use_counts(mesh: PolygonMesh) -> dict[tuple[int, int], int]:
+    """How many face sides use each undirected edge."""
+    counts: dict[tuple[int, int], int] = {}
+    for face in mesh.faces:
+        for a, b in zip(face, np.roll(face, -1)):
+            key = (int(min(a, b)), int(max(a, b)))
+            counts[key] = counts.get(key, 0) + 1
+    return counts
