@@ -1,1 +1,147 @@
-def main(): pass
+"""The ``snapwright`` command line.
+
+Every subcommand reports bad input as one line ``snapwright: <input>: <reason>``
+on stderr and exits with status 2; it never shows a traceback for it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from snapwright.errors import SnapwrightError
+
+EXIT_BAD_INPUT = 2
+
+
+def _info(args: argparse.Namespace) -> None:
+    from snapwright.inspect import describe, format_summary
+    from snapwright.io import read_any
+
+    summary = describe(read_any(args.file, progress=True))
+    print(json.dumps(summary, indent=2) if args.json else format_summary(args.file, summary))
+
+
+def _synth(args: argparse.Namespace) -> None:
+    from snapwright.io import write_cloud, write_mesh
+    from snapwright.synth import ScanSettings, make_building, simulate_scan
+
+    settings = ScanSettings(density=args.density, noise=args.noise, holes=args.holes, outliers=args.outliers,
+                            scanners=args.scanners, seed=args.seed, normals=not args.no_normals)
+    settings.check()
+    truth = make_building(args.type, args.seed)
+    cloud = simulate_scan(truth, settings)
+    if len(cloud) == 0:
+        raise SnapwrightError("the scan saw no point of the building; raise --density or change --scanners", "synth")
+    write_cloud(cloud, args.output)
+    print(f"{args.output}: {len(cloud):,} points of a {args.type} building (seed {args.seed}, {args.scanners} scanners)")
+    if args.truth:
+        write_mesh(truth, args.truth)
+        print(f"{args.truth}: ground truth, {len(truth.faces)} polygons")
+
+
+def _evaluate(args: argparse.Namespace) -> None:
+    from snapwright.evaluate import evaluate_against_points, evaluate_against_reference
+    from snapwright.io import read_cloud, read_mesh
+
+    if (args.reference is None) == (args.points is None):
+        raise SnapwrightError("give exactly one of --reference TRUTH or --points CLOUD", "evaluate")
+    if not 100 <= args.samples <= 50_000_000:
+        raise SnapwrightError(f"must be between 100 and 50000000, got {args.samples}", "--samples")
+    model = read_mesh(args.model)
+    if args.reference is not None:
+        result = evaluate_against_reference(model, read_mesh(args.reference), samples=args.samples)
+    else:
+        result = evaluate_against_points(model, read_cloud(args.points, progress=True))
+    print(json.dumps(result, indent=2) if args.json else _format_evaluation(result))
+
+
+def _format_evaluation(result: dict) -> str:
+    lines = []
+    for key in ("model_to_reference", "reference_to_model", "points_to_model"):
+        if key in result:
+            s = result[key]
+            lines.append(f"{key.replace('_', ' '):20s} min {s['min']:.6f}  mean {s['mean']:.6f}  "
+                         f"rms {s['rms']:.6f}  max {s['max']:.6f}  (x diagonal)")
+    lines.append(f"diagonal             {result['diagonal']:.4f}")
+    lines.append(f"polygons             {result['polygons']}")
+    lines.append(f"boundary edges       {result['boundary_edges']}")
+    lines.append(f"non-manifold edges   {result['nonmanifold_edges']}")
+    return "\n".join(lines)
+
+
+def _demo(args: argparse.Namespace) -> None:
+    from snapwright.demo import run_demo
+
+    run_demo(Path(args.output))
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from snapwright.synth import BUILDING_TYPES, SCANNER_MODES
+
+    parser = argparse.ArgumentParser(prog="snapwright", description="Clean, closed building models from scans.")
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    info = commands.add_parser("info", help="what a cloud or model file holds")
+    info.add_argument("file", help="a cloud (.ply .xyz .pts .txt .las .laz .e57) or a model (.obj .ply)")
+    info.add_argument("--json", action="store_true", help="print one JSON object")
+    info.set_defaults(run=_info)
+
+    synth = commands.add_parser("synth", help="a synthetic scan of a parametric building, with its ground truth",
+                                description="Make a synthetic building and simulate a laser scan of it.")
+    synth.add_argument("type", choices=sorted(BUILDING_TYPES), metavar="TYPE",
+                       help="building type: " + ", ".join(sorted(BUILDING_TYPES)))
+    synth.add_argument("-o", "--output", required=True, help="cloud to write (.ply .las .laz .xyz .e57 ...)")
+    synth.add_argument("--truth", help="ground-truth model to write (.obj or .ply), faces grouped by label")
+    synth.add_argument("--noise", type=float, default=0.0,
+                       help="Gaussian noise, standard deviation per coordinate as a fraction of the truth's "
+                            "bounding-box diagonal (default 0)")
+    synth.add_argument("--density", type=float, default=300.0, help="points per square metre (default 300)")
+    synth.add_argument("--holes", type=int, default=0, help="number of occlusion holes (default 0)")
+    synth.add_argument("--outliers", type=float, default=0.0, help="outliers as a fraction of the points (default 0)")
+    synth.add_argument("--scanners", choices=SCANNER_MODES, default="street",
+                       help="street: stations along the street in front; ring: stations all around; "
+                            "aerial: airborne from above; all: every surface but the ground (default street)")
+    synth.add_argument("--seed", type=int, default=0, help="random seed for dimensions and scan (default 0)")
+    synth.add_argument("--no-normals", action="store_true", help="leave normals out of the cloud")
+    synth.set_defaults(run=_synth)
+
+    evaluate = commands.add_parser("evaluate", help="Metro-style distances and watertightness of a model",
+                                   description="Distances are relative to the reference (or cloud) diagonal.")
+    evaluate.add_argument("model", help="the model to measure (.obj or .ply)")
+    evaluate.add_argument("--reference", help="ground-truth model (.obj or .ply)")
+    evaluate.add_argument("--points", help="a cloud to measure against the model instead of a reference")
+    evaluate.add_argument("--samples", type=int, default=100_000, help="surface samples per direction (default 100000)")
+    evaluate.add_argument("--json", action="store_true", help="print one JSON object")
+    evaluate.set_defaults(run=_evaluate)
+
+    demo = commands.add_parser("demo", help="run the pipeline on a bundled synthetic building")
+    demo.add_argument("-o", "--output", default="demo-output", help="folder for the results (default demo-output)")
+    demo.set_defaults(run=_demo)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        args.run(args)
+    except SnapwrightError as exc:
+        print(f"snapwright: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except OSError as exc:  # a file system refusal the readers did not foresee
+        print(f"snapwright: {exc.filename or 'file'}: {exc.strerror or exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("snapwright: interrupted", file=sys.stderr)
+        return 130
+    return 0
+
+
+def entry_point() -> None:
+    sys.exit(main())
+
+
+if __name__ == "__main__":
+    entry_point()

@@ -20,6 +20,7 @@ Any other count keeps columns beyond x y z as attributes ``col3``, ``col4``, ...
 from __future__ import annotations
 
 import io
+import itertools
 import os
 from pathlib import Path
 
@@ -84,9 +85,9 @@ def _read_table(stream: io.TextIOBase, path: Path, progress: bool) -> tuple[np.n
         pending.append(first)
     total = os.fstat(stream.fileno()).st_size
     chunks = []
-    with progress_bar(total, f"reading {path.name}", enabled=progress, unit="B") as bar:
+    with progress_bar(total, f"reading {path.name}", enabled=progress, unit="B", minimum=32e6) as bar:
         while True:
-            lines = pending + [ln for ln in (stream.readline() for _ in range(_CHUNK_LINES)) if ln]
+            lines = pending + list(itertools.islice(stream, _CHUNK_LINES))
             pending = []
             lines = [ln for ln in lines if ln.strip()]
             if not lines:
