@@ -152,7 +152,7 @@ def tower(rng: np.random.Generator) -> PolygonMesh:
 
 
 def balconies(rng: np.random.Generator) -> PolygonMesh:
-    """An apartment block whose street facade has balconies with parapets on the upper floors."""
+    """An apartment block whose street facade has balconies, parapets on three sides, on the upper floors."""
     bays, floors = int(rng.integers(3, 6)), int(rng.integers(3, 6))
     bay = rng.uniform(4.0, 5.0)
     length, depth = bays * bay, rng.uniform(10, 13)
@@ -166,8 +166,12 @@ def balconies(rng: np.random.Generator) -> PolygonMesh:
             x0, x1 = centre_x - slab_width / 2, centre_x + slab_width / 2
             b.parts.append(box(x0, x1, -slab_depth, 0, level - 0.2, level, f"balcony {storey}.{k}",
                                side="balcony", top="balcony", bottom="balcony"))
-            b.parts.append(box(x0, x1, -slab_depth, -slab_depth + 0.12, level, level + 1.0,
-                               f"parapet {storey}.{k}", side="balcony", top="balcony", bottom="balcony"))
+            rail = 0.12
+            for name, (rx0, rx1, ry0, ry1) in {"front": (x0, x1, -slab_depth, -slab_depth + rail),
+                                               "left": (x0, x0 + rail, -slab_depth, 0),
+                                               "right": (x1 - rail, x1, -slab_depth, 0)}.items():
+                b.parts.append(box(rx0, rx1, ry0, ry1, level, level + 1.0, f"parapet {name} {storey}.{k}",
+                                   side="balcony", top="balcony", bottom="balcony"))
             b.openings.append(Opening(np.array([centre_x, 0.0, level + 0.1 + 1.05]), FRONT, 1.0, 2.1, 0.1, "door"))
     return b.build(floors, 0.1)
 

@@ -1,0 +1,65 @@
+"""The command line end to end: synth -> info -> evaluate, and the demo."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+
+def snapwright(*args: str) -> subprocess.CompletedProcess:
+    result = subprocess.run([sys.executable, "-m", "snapwright.cli", *args], capture_output=True, text=True)
+    assert "Traceback" not in result.stderr, result.stderr
+    return result
+
+
+def test_synth_info_evaluate(tmp_path):
+    cloud, truth = tmp_path / "scan.laz", tmp_path / "truth.obj"
+    made = snapwright("synth", "l-shaped", "-o", str(cloud), "--truth", str(truth), "--noise", "0.001",
+                      "--density", "50", "--holes", "2", "--outliers", "0.01", "--scanners", "ring", "--seed", "4")
+    assert made.returncode == 0, made.stderr
+    info = snapwright("info", str(cloud), "--json")
+    summary = json.loads(info.stdout)
+    assert summary["points"] > 1000 and summary["normals"] and summary["colors"]
+    assert set(summary["attributes"]) == {"label", "face"}
+    assert 0 < summary["mean_spacing"] < 0.5
+
+    text = snapwright("info", str(truth)).stdout
+    assert "watertight    yes" in text and "roof" in text
+
+    same = json.loads(snapwright("evaluate", str(truth), "--reference", str(truth), "--json",
+                                 "--samples", "5000").stdout)
+    assert set(same) >= {"model_to_reference", "reference_to_model", "diagonal", "polygons",
+                         "boundary_edges", "nonmanifold_edges"}
+    assert set(same["model_to_reference"]) == {"min", "mean", "rms", "max"}
+    assert same["model_to_reference"]["max"] < 1e-9 and same["boundary_edges"] == 0
+
+    fit = json.loads(snapwright("evaluate", str(truth), "--points", str(cloud), "--json").stdout)
+    # noise 0.001 x diagonal per coordinate: the mean distance of inliers is about 0.8 of that
+    assert 0.0005 < fit["points_to_model"]["mean"] < 0.01
+
+
+def test_evaluate_needs_exactly_one_reference(tmp_path):
+    truth = tmp_path / "t.ply"
+    assert snapwright("synth", "gable", "-o", str(tmp_path / "c.ply"), "--truth", str(truth),
+                      "--density", "5").returncode == 0
+    refused = snapwright("evaluate", str(truth))
+    assert refused.returncode == 2 and "exactly one" in refused.stderr
+
+
+def test_demo_writes_its_results(tmp_path):
+    result = snapwright("demo", "-o", str(tmp_path / "demo"))
+    assert result.returncode == 0, result.stderr
+    for name in ("scan.ply", "truth.obj", "scan_report.json"):
+        assert (tmp_path / "demo" / name).exists()
+        assert str(tmp_path / "demo" / name) in result.stdout
+    report = json.loads((tmp_path / "demo" / "scan_report.json").read_text())
+    assert report["boundary_edges"] == 0 and report["points_to_model"]["mean"] < 0.002
+
+
+@pytest.mark.parametrize("command", ["info", "synth", "evaluate", "demo"])
+def test_help_lists_every_option(command):
+    result = snapwright(command, "--help")
+    assert result.returncode == 0 and "usage: snapwright" in result.stdout
