@@ -44,7 +44,8 @@ class VoxelThinner:
             position = np.searchsorted(self._keys, unique).clip(max=len(self._keys) - 1)
             fresh = self._keys[position] != unique
             unique, first = unique[fresh], first[fresh]
-        self._keys = np.union1d(self._keys, unique)
+        # both runs are sorted, so a stable (tim)sort merges them in linear time
+        self._keys = np.sort(np.concatenate([self._keys, unique]), kind="stable")
         self._parts.append(chunk.subset(np.sort(first)))
 
     def result(self) -> PointCloud:
