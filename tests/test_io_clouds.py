@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -13,7 +14,14 @@ from snapwright.io.e57 import write_e57_cloud
 from snapwright.io.las import read_las_cloud
 from snapwright.io.ply import write_ply_cloud
 
-CITY3D = Path(__file__).resolve().parents[2] / "shared" / "data" / "city3d"
+def _shared_data() -> Path:
+    """The team's real data: $SNAPWRIGHT_SHARED_DATA, else ../shared/data beside the checkout."""
+    candidates = [os.environ.get("SNAPWRIGHT_SHARED_DATA", ""),
+                  Path(__file__).resolve().parents[2] / "shared" / "data", "/work/shared/data"]
+    return next((Path(c) for c in candidates if c and Path(c).is_dir()), Path("/nonexistent"))
+
+
+CITY3D = _shared_data() / "city3d"
 
 
 def assert_same(a: PointCloud, b: PointCloud, tolerance: float, normals=True, attributes=("label", "weight")):

@@ -155,7 +155,8 @@ def _cloud_from_columns(table: np.ndarray, names: list[str] | None, path: Path) 
 def write_ascii_cloud(cloud: PointCloud, path: str | os.PathLike, *, delimiter: str = " ") -> None:
     """Write a text cloud with a header line naming the columns (PTS: count line first)."""
     path = Path(path)
-    names, columns, formats = ["x", "y", "z"], [cloud.points], ["%.9g"] * 3
+    # micrometres whatever the magnitude: georeferenced coordinates keep their precision
+    names, columns, formats = ["x", "y", "z"], [cloud.points], ["%.6f"] * 3
     if cloud.normals is not None:
         names += ["nx", "ny", "nz"]
         columns.append(cloud.normals)
