@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from snapwright.errors import SnapwrightError
+from snapwright.io.pointcloud import bounding_box
 
 
 @dataclass
@@ -47,12 +48,11 @@ class PolygonMesh:
     @property
     def bounds(self) -> np.ndarray:
         """(2, 3) minimum and maximum corner of the vertices' bounding box."""
-        if len(self.vertices) == 0:
-            raise SnapwrightError("the mesh has no vertices, so it has no bounding box")
-        return np.stack([self.vertices.min(axis=0), self.vertices.max(axis=0)])
+        return bounding_box(self.vertices, "mesh")
 
     @property
     def diagonal(self) -> float:
+        """Length of the bounding-box diagonal."""
         lo, hi = self.bounds
         return float(np.linalg.norm(hi - lo))
 

@@ -47,9 +47,7 @@ class PointCloud:
     @property
     def bounds(self) -> np.ndarray:
         """(2, 3) array: minimum and maximum corner of the bounding box."""
-        if len(self) == 0:
-            raise SnapwrightError("the cloud has no points, so it has no bounding box")
-        return np.stack([self.points.min(axis=0), self.points.max(axis=0)])
+        return bounding_box(self.points, "cloud")
 
     @property
     def diagonal(self) -> float:
@@ -79,6 +77,13 @@ class PointCloud:
         shared = set(clouds[0].attributes).intersection(*(c.attributes for c in clouds[1:]))
         attributes = {k: np.concatenate([c.attributes[k] for c in clouds]) for k in sorted(shared)}
         return PointCloud(np.concatenate([c.points for c in clouds]), normals, colors, attributes)
+
+
+def bounding_box(points: np.ndarray, what: str) -> np.ndarray:
+    """(2, 3) minimum and maximum corner of (N, 3) ``points``; refused when there are none."""
+    if len(points) == 0:
+        raise SnapwrightError(f"the {what} has no points, so it has no bounding box")
+    return np.stack([points.min(axis=0), points.max(axis=0)])
 
 
 def _check_length(what: str, values: np.ndarray, n: int) -> None:
