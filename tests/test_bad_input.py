@@ -38,52 +38,26 @@ def test_missing_file(tmp_path):
     assert_refused(tmp_path / "absent.ply", "no such file")
 
 
-def test_unknown_extension(tmp_path):
-    path = tmp_path / "cloud.abc"
-    path.write_text("1 2 3\n")
-    assert_refused(path, "unknown")
+BAD_FILES = {
+    # name: (file contents, words the reason must contain)
+    "cloud.abc": (b"1 2 3\n", "unknown"),
+    "short.ply": (ply_header(100) + np.zeros(10 * 3, "<f4").tobytes(), "not a readable PLY"),
+    "liar.ply": (ply_header(5) + np.zeros(50 * 3, "<f4").tobytes(), "declares"),
+    "liar_ascii.ply": (ply_header(2, "ascii") + b"0 0 0\n1 1 1\n2 2 2\n", "declares"),
+    "garbage.ply": (b"\x00\xff not a ply at all", "not a readable PLY"),
+    "bad.xyz": (b"1 2 3\n4 five 6\n", "malformed row"),
+    "liar.pts": (b"5\n1 2 3\n4 5 6\n", "declares 5 points"),
+    "nan.xyz": (b"1 2 3\nnan 5 6\n7 inf 9\n", "NaN or infinite"),
+    "fake.e57": (b"ASTM-E57" + b"\x00" * 100, "not a readable E57"),
+}
 
 
-def test_truncated_binary_ply(tmp_path):
-    path = tmp_path / "short.ply"
-    path.write_bytes(ply_header(100) + np.zeros(10 * 3, "<f4").tobytes())
-    assert_refused(path, "not a readable PLY")
-
-
-def test_ply_header_declaring_fewer_points_than_the_file_holds(tmp_path):
-    path = tmp_path / "liar.ply"
-    path.write_bytes(ply_header(5) + np.zeros(50 * 3, "<f4").tobytes())
-    assert_refused(path, "declares")
-
-
-def test_ascii_ply_header_declaring_fewer_rows(tmp_path):
-    path = tmp_path / "liar_ascii.ply"
-    path.write_bytes(ply_header(2, "ascii") + b"0 0 0\n1 1 1\n2 2 2\n")
-    assert_refused(path, "declares")
-
-
-def test_garbage_ply(tmp_path):
-    path = tmp_path / "garbage.ply"
-    path.write_bytes(b"\x00\xff not a ply at all")
-    assert_refused(path, "not a readable PLY")
-
-
-def test_malformed_text_row(tmp_path):
-    path = tmp_path / "bad.xyz"
-    path.write_text("1 2 3\n4 five 6\n")
-    assert_refused(path, "malformed row")
-
-
-def test_pts_count_that_lies(tmp_path):
-    path = tmp_path / "liar.pts"
-    path.write_text("5\n1 2 3\n4 5 6\n")
-    assert_refused(path, "declares 5 points")
-
-
-def test_nan_and_infinite_coordinates(tmp_path):
-    path = tmp_path / "nan.xyz"
-    path.write_text("1 2 3\nnan 5 6\n7 inf 9\n")
-    assert_refused(path, "NaN or infinite")
+@pytest.mark.parametrize("name", sorted(BAD_FILES))
+def test_bad_cloud_file(tmp_path, name):
+    contents, words = BAD_FILES[name]
+    path = tmp_path / name
+    path.write_bytes(contents)
+    assert_refused(path, words)
 
 
 @pytest.mark.parametrize("extension", [".ply", ".xyz", ".laz"])
@@ -104,12 +78,6 @@ def test_truncated_laz(tmp_path, cloud):
     data = path.read_bytes()
     path.write_bytes(data[: len(data) // 2])
     assert_refused(path, "LAS/LAZ")
-
-
-def test_not_an_e57(tmp_path):
-    path = tmp_path / "fake.e57"
-    path.write_bytes(b"ASTM-E57" + b"\x00" * 100)
-    assert_refused(path, "not a readable E57")
 
 
 def test_obj_with_face_to_missing_vertex(tmp_path):
