@@ -72,6 +72,31 @@ def _format_evaluation(result: dict) -> str:
     return "\n".join(lines)
 
 
+def _reconstruct(args: argparse.Namespace) -> None:
+    from snapwright.io import MESH_EXTENSIONS, read_cloud, write_mesh
+    from snapwright.model import soup_to_mesh
+    from snapwright.recon import ReconstructParams, reconstruct
+
+    if Path(args.output).suffix.lower() not in MESH_EXTENSIONS:
+        raise SnapwrightError(f"the model must be one of {' '.join(MESH_EXTENSIONS)}", args.output)
+    params = {name: getattr(args, name) for name in ReconstructParams.HELP if getattr(args, name) is not None}
+    cloud = read_cloud(args.input, voxel=args.voxel, progress=True)
+    result = reconstruct(cloud, debug_dir=args.debug_dir, **params)
+    if not result.polygons:
+        raise SnapwrightError("no planar polygon was found; check the scale parameters with --debug-dir", args.input)
+    write_mesh(soup_to_mesh(result.polygons), args.output)
+    report = result.report()
+    report["snapped"] = False
+    if args.report:
+        try:
+            Path(args.report).write_text(json.dumps(report, indent=2))
+        except OSError as exc:
+            raise SnapwrightError(f"cannot write ({exc.strerror})", args.report) from None
+    print(f"{args.output}: {report['polygons']} polygons, {report['vertices']} vertices from "
+          f"{report['segments']} segments of {report['points']:,} points "
+          f"({report['unclaimed']:,} unclaimed) in {report['seconds']['total']:.1f} s")
+
+
 def _demo(args: argparse.Namespace) -> None:
     from snapwright.demo import run_demo
 
@@ -116,6 +141,28 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument("--samples", type=int, default=100_000, help="surface samples per direction (default 100000)")
     evaluate.add_argument("--json", action="store_true", help="print one JSON object")
     evaluate.set_defaults(run=_evaluate)
+
+    recon = commands.add_parser(
+        "reconstruct", help="a coarse polygon model of a point cloud (planar segments -> polygons)",
+        description="Phase 1 of automatic reconstruction: normals (PCA, where the cloud has none), "
+                    "planar segments (efficient RANSAC), robust planes (LMedS + least squares), "
+                    "alpha-shape boundaries and straightened polygons. Every scale parameter defaults "
+                    "to a value relative to the point spacing or the bounding-box diagonal.")
+    recon.add_argument("input", help="the point cloud")
+    recon.add_argument("-o", "--output", required=True, help="the model to write (.obj or .ply)")
+    recon.add_argument("--no-snap", action="store_true",
+                       help="write the polygon soup unsnapped (snapping is not built yet: the soup is "
+                            "always written unsnapped for now)")
+    recon.add_argument("--report", help="write a JSON report: counts and seconds per stage")
+    recon.add_argument("--debug-dir", help="write pictures of each stage into this folder")
+    recon.add_argument("--voxel", type=float, help="thin the input to one point per voxel of this size first")
+    from snapwright.recon.pipeline import ReconstructParams
+    for name, text in ReconstructParams.HELP.items():
+        default = getattr(ReconstructParams, name)
+        kind = int if name in ("normal_neighbours", "min_points", "seed") else float
+        recon.add_argument(f"--{name.replace('_', '-')}", dest=name, type=kind, default=None,
+                           help=text + ("" if default is None else f" (default {default})"))
+    recon.set_defaults(run=_reconstruct)
 
     demo = commands.add_parser("demo", help="run the pipeline on a bundled synthetic building")
     demo.add_argument("-o", "--output", default="demo-output", help="folder for the results (default demo-output)")

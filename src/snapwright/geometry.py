@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import mapbox_earcut
 import numpy as np
+import shapely
+from shapely.geometry import Polygon, box as rectangle
 from scipy.spatial import cKDTree
 
 from snapwright.io.mesh import PolygonMesh
@@ -130,3 +132,19 @@ def edge_use_counts(mesh: PolygonMesh) -> dict[tuple[int, int], int]:
             key = (int(min(a, b)), int(max(a, b)))
             counts[key] = counts.get(key, 0) + 1
     return counts
+
+
+def hole_free(region: shapely.Geometry) -> list[Polygon]:
+    """Split a region into polygons without holes by cutting at every hole vertex's u coordinate."""
+    result = []
+    for polygon in getattr(region, "geoms", [region]):
+        if not polygon.interiors:
+            result.append(polygon)
+            continue
+        cuts = np.unique(np.concatenate([np.asarray(r.coords)[:, 0] for r in polygon.interiors]))
+        lo_u, lo_v, hi_u, hi_v = polygon.bounds
+        edges = np.r_[lo_u - 1, cuts, hi_u + 1]
+        for a, b in zip(edges[:-1], edges[1:]):
+            strip = polygon.intersection(rectangle(a, lo_v - 1, b, hi_v + 1))
+            result.extend(p for p in getattr(strip, "geoms", [strip]) if isinstance(p, Polygon) and p.area > 1e-9)
+    return result

@@ -19,7 +19,7 @@ import shapely
 from shapely.geometry import Polygon, box as rectangle
 from shapely.geometry.polygon import orient
 
-from snapwright.geometry import conform, plane_frame, weld
+from snapwright.geometry import conform, hole_free, plane_frame, weld
 from snapwright.io.mesh import PolygonMesh
 from snapwright.synth.parts import EPS, ConvexPart
 
@@ -154,22 +154,6 @@ def cut_opening(pieces: list[Piece], opening: Opening, margin: float = 0.0) -> l
                 rings.append(np.array([corners[i], corners[j], pane[j], pane[i]]))
         return rings
     return None
-
-
-def hole_free(region: shapely.Geometry) -> list[Polygon]:
-    """Split a region into polygons without holes by cutting at every hole vertex's u coordinate."""
-    result = []
-    for polygon in getattr(region, "geoms", [region]):
-        if not polygon.interiors:
-            result.append(polygon)
-            continue
-        cuts = np.unique(np.concatenate([np.asarray(r.coords)[:, 0] for r in polygon.interiors]))
-        lo_u, lo_v, hi_u, hi_v = polygon.bounds
-        edges = np.r_[lo_u - 1, cuts, hi_u + 1]
-        for a, b in zip(edges[:-1], edges[1:]):
-            strip = polygon.intersection(rectangle(a, lo_v - 1, b, hi_v + 1))
-            result.extend(p for p in getattr(strip, "geoms", [strip]) if isinstance(p, Polygon) and p.area > 1e-9)
-    return result
 
 
 def surface_mesh(pieces: list[Piece], extra: list[tuple[np.ndarray, str]]) -> PolygonMesh:

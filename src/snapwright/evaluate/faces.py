@@ -1,0 +1,124 @@
+"""Face-by-face comparison of a reconstructed polygon soup with the ground truth of a synthetic scan.
+
+Truth faces that a model would draw as one polygon (coplanar and edge-connected,
+such as the strips of a wall around its windows) are merged into one *region*.
+Each reconstructed polygon is assigned to the region most of its points come
+from (the scan's ``face`` attribute), and each region with enough points is
+checked: how many polygons it got, plane angle and offset, corner positions and
+vertex count.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from shapely.geometry.polygon import orient
+
+from snapwright.geometry import newell_normal
+from snapwright.io.mesh import PolygonMesh
+from snapwright.io.pointcloud import PointCloud
+from snapwright.model import PlanarPolygon, Plane
+
+
+@dataclass
+class Region:
+    plane: Plane
+    shape: shapely.Polygon | shapely.MultiPolygon   # in the plane's frame
+    faces: list[int]
+
+    def corners_3d(self) -> np.ndarray:
+        rings = [g.exterior for g in getattr(self.shape, "geoms", [self.shape])]
+        flat = np.concatenate([np.asarray(r.simplify(1e-6).coords)[:-1] for r in rings])
+        return self.plane.to_3d(flat)
+
+
+@dataclass
+class FaceReport:
+    region: int
+    points: int
+    polygons: int
+    normal_degrees: float
+    offset: float            # relative to the diagonal
+    corner_error: float      # largest distance from a true corner to the nearest polygon vertex / diagonal
+    vertices: int
+    truth_vertices: int
+
+
+def truth_regions(truth: PolygonMesh, tolerance: float = 1e-6) -> tuple[list[Region], np.ndarray]:
+    """Merged coplanar, edge-connected faces; also the region index of every truth face."""
+    planes = []
+    for face in truth.faces:
+        ring = truth.vertices[face]
+        normal = newell_normal(ring)
+        planes.append((normal, float(normal @ ring.mean(axis=0))))
+    parent = list(range(len(truth.faces)))
+
+    def root(i: int) -> int:
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    edge_owner: dict[tuple[int, int], int] = {}
+    for i, face in enumerate(truth.faces):
+        for a, b in zip(face, np.roll(face, -1)):
+            key = (int(min(a, b)), int(max(a, b)))
+            if key in edge_owner:
+                j = edge_owner[key]
+                (ni, di), (nj, dj) = planes[i], planes[j]
+                if ni @ nj > 1 - 1e-9 and abs(di - dj) < tolerance:
+                    parent[root(i)] = root(j)
+            else:
+                edge_owner[key] = i
+    groups: dict[int, list[int]] = {}
+    for i in range(len(truth.faces)):
+        groups.setdefault(root(i), []).append(i)
+    regions, region_of = [], np.zeros(len(truth.faces), dtype=np.int64)
+    for faces in groups.values():
+        normal, offset = planes[faces[0]]
+        plane = Plane(normal, offset)
+        pieces = [shapely.Polygon(plane.to_2d(truth.vertices[truth.faces[f]])) for f in faces]
+        shape = shapely.union_all(pieces, grid_size=1e-6)
+        for f in faces:
+            region_of[f] = len(regions)
+        regions.append(Region(plane, shape, faces))
+    return regions, region_of
+
+
+def compare_faces(polygons: list[PlanarPolygon], segments: np.ndarray, scan: PointCloud, truth: PolygonMesh,
+                  min_share: float = 0.01) -> list[FaceReport]:
+    """A report for every truth region holding at least ``min_share`` of the scan's points."""
+    regions, region_of = truth_regions(truth)
+    face = scan.attributes["face"]
+    point_region = np.where(face >= 0, region_of[np.clip(face, 0, None)], -1)
+    counts = np.bincount(point_region[point_region >= 0], minlength=len(regions))
+    diagonal = truth.diagonal
+    assigned: dict[int, list[PlanarPolygon]] = {}
+    for polygon in polygons:
+        index = np.flatnonzero(segments == polygon.segment)
+        flat = polygon.plane.to_2d(scan.points[index])
+        inside = index[shapely.contains_xy(polygon.shape, flat[:, 0], flat[:, 1])]
+        votes = point_region[inside]
+        votes = votes[votes >= 0]
+        if len(votes):
+            assigned.setdefault(int(np.bincount(votes).argmax()), []).append(polygon)
+    reports = []
+    for r, region in enumerate(regions):
+        if counts[r] < min_share * len(scan):
+            continue
+        mine = assigned.get(r, [])
+        true_corners = region.corners_3d()
+        if not mine:
+            reports.append(FaceReport(r, int(counts[r]), 0, np.inf, np.inf, np.inf, 0, len(true_corners)))
+            continue
+        best = max(mine, key=lambda p: p.area)
+        cosine = abs(float(best.plane.normal @ region.plane.normal))
+        centre = region.plane.to_3d(np.asarray(region.shape.centroid.coords))[0]
+        offset = abs(float(best.plane.distance(centre[None])[0])) / diagonal
+        vertices = best.exterior_3d()
+        gaps = np.linalg.norm(true_corners[:, None] - vertices[None], axis=2).min(axis=1)
+        reports.append(FaceReport(r, int(counts[r]), len(mine), float(np.degrees(np.arccos(min(cosine, 1.0)))),
+                                  offset, float(gaps.max() / diagonal), len(best.exterior), len(true_corners)))
+    return reports

@@ -1,0 +1,198 @@
+"""Phase 1 of automatic reconstruction: point cloud -> planar segments -> coarse polygon soup."""
+
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+
+import numpy as np
+import shapely
+from shapely.geometry.polygon import orient
+
+from snapwright.errors import SnapwrightError
+from snapwright.inspect import mean_spacing
+from snapwright.io.pointcloud import PointCloud
+from snapwright.model import PlanarPolygon, Plane
+from snapwright.recon.boundary import alpha_components
+from snapwright.recon.normals import estimate_normals
+from snapwright.recon.planes import lmeds_plane
+from snapwright.recon.ransac import RansacSettings, segment_planes
+from snapwright.recon.straighten import StraightenSettings, straighten_ring
+
+
+@dataclass(frozen=True)
+class ReconstructParams:
+    """Every parameter of phase 1; None means the default relative to the cloud.
+
+    s is the mean nearest-neighbour spacing, D the bounding-box diagonal, N the point count.
+    """
+
+    normal_neighbours: int = 16
+    epsilon: float | None = None            # RANSAC inlier distance; default 0.01 D
+    normal_threshold: float = 0.9           # RANSAC: |cos| of normal deviation (about 25 degrees)
+    cluster_epsilon: float | None = None    # RANSAC connectivity cell; default 5 s
+    min_points: int | None = None           # smallest segment; default max(12, 0.003 N)
+    alpha_factor: float = 3.0               # alpha = alpha_factor x in-plane mean spacing of the segment
+    d_max: float | None = None              # straightening feature size; default max(0.02 D, 8 s)
+    sigma_degrees: float = 20.0
+    lam: float = 0.1
+    mu: float = 0.1
+    seed: int = 0
+
+    HELP = {
+        "normal_neighbours": "neighbours for PCA normals (used when the cloud has none)",
+        "epsilon": "RANSAC: largest point-to-plane distance of an inlier (default 0.01 x diagonal)",
+        "normal_threshold": "RANSAC: smallest |cos| between point normal and plane normal",
+        "cluster_epsilon": "RANSAC: cell size of the connectivity bitmap (default 5 x spacing)",
+        "min_points": "fewest points of a segment or polygon (default max(12, 0.3%% of the points))",
+        "alpha_factor": "alpha-shape radius as a multiple of the segment's in-plane point spacing",
+        "d_max": "straightening: diameter of smooth regions, the smallest feature kept "
+                 "(default max(0.02 x diagonal, 8 x spacing))",
+        "sigma_degrees": "straightening: width of the normal-similarity weight (degrees)",
+        "lam": "straightening: weight keeping normals near their PCA start (lambda)",
+        "mu": "straightening: weight keeping vertices near their start (mu)",
+        "seed": "random seed (RANSAC, LMedS): the same seed gives the same result",
+    }
+
+    def check(self) -> None:
+        for name in ("epsilon", "cluster_epsilon", "d_max"):
+            value = getattr(self, name)
+            if value is not None and not (np.isfinite(value) and value > 0):
+                raise SnapwrightError(f"must be a positive length, got {value}", f"--{name.replace('_', '-')}")
+        checks = {"normal_neighbours": 3 <= self.normal_neighbours <= 1000,
+                  "normal_threshold": 0 < self.normal_threshold < 1,
+                  "alpha_factor": 0.5 <= self.alpha_factor <= 100,
+                  "sigma_degrees": 0 < self.sigma_degrees <= 180,
+                  "lam": self.lam > 0, "mu": self.mu > 0,
+                  "min_points": self.min_points is None or self.min_points >= 3}
+        for name, ok in checks.items():
+            if not ok:
+                raise SnapwrightError(f"value {getattr(self, name)} is out of range", f"--{name.replace('_', '-')}")
+
+
+@dataclass
+class Reconstruction:
+    polygons: list[PlanarPolygon]
+    segments: np.ndarray                      # (N,) segment per point, -1 unclaimed
+    planes: list[Plane]                       # one per segment
+    seconds: dict[str, float] = field(default_factory=dict)
+    resolved: dict[str, float] = field(default_factory=dict)   # the parameter values used
+
+    def report(self) -> dict:
+        return {"points": int(len(self.segments)), "segments": len(self.planes),
+                "unclaimed": int(np.sum(self.segments < 0)), "polygons": len(self.polygons),
+                "vertices": int(sum(len(p.exterior) + sum(len(h) for h in p.holes) for p in self.polygons)),
+                "seconds": self.seconds, "parameters": self.resolved}
+
+
+def reconstruct(cloud: PointCloud, debug_dir: str | os.PathLike | None = None, **params) -> Reconstruction:
+    """The coarse polygon soup of ``cloud``; ``params`` are :class:`ReconstructParams` fields.
+
+    With ``debug_dir``, pictures of every stage are written there (see :mod:`snapwright.recon.debug`).
+    """
+    unknown = set(params) - {f.name for f in fields(ReconstructParams)}
+    if unknown:
+        raise SnapwrightError(f"unknown parameter(s) {', '.join(sorted(unknown))}", "reconstruct")
+    settings = ReconstructParams(**params)
+    settings.check()
+    if len(cloud) < 3 or cloud.diagonal <= 0:
+        raise SnapwrightError("needs at least 3 distinct points", "cloud")
+    seconds: dict[str, float] = {}
+    clock = time.perf_counter()
+
+    def lap(stage: str) -> None:
+        nonlocal clock
+        now = time.perf_counter()
+        seconds[stage] = now - clock
+        clock = now
+
+    points = cloud.points
+    diagonal, spacing = cloud.diagonal, mean_spacing(points)
+    normals = cloud.normals
+    if normals is None:
+        normals = estimate_normals(points, min(settings.normal_neighbours, len(points)))
+    lap("normals")
+
+    resolved = {"diagonal": diagonal, "spacing": spacing,
+                "epsilon": settings.epsilon or 0.01 * diagonal,
+                "cluster_epsilon": settings.cluster_epsilon or 5 * spacing,
+                "min_points": settings.min_points or max(12, int(0.003 * len(points))),
+                "d_max": settings.d_max or max(0.02 * diagonal, 8 * spacing)}
+    labels = segment_planes(points, normals, RansacSettings(
+        resolved["epsilon"], resolved["cluster_epsilon"], int(resolved["min_points"]),
+        settings.normal_threshold, seed=settings.seed))
+    lap("segmentation")
+
+    rng = np.random.default_rng(settings.seed)
+    planes, members = [], []
+    for segment in range(labels.max() + 1):
+        index = np.flatnonzero(labels == segment)
+        normal, offset, inliers = lmeds_plane(points[index], rng)
+        planes.append(Plane(normal, offset))
+        members.append(index[inliers])
+    lap("planes")
+
+    straighten = StraightenSettings(resolved["d_max"], settings.sigma_degrees, settings.lam, settings.mu)
+    polygons: list[PlanarPolygon] = []
+    boundary_seconds = 0.0
+    pictures = _debug_folder(debug_dir)
+    drawings = []
+    if pictures:
+        from snapwright.recon import debug   # matplotlib only when pictures are asked for
+    for segment, (plane, index) in enumerate(zip(planes, members)):
+        start = time.perf_counter()
+        flat = plane.to_2d(points[index])
+        alpha = settings.alpha_factor * mean_spacing(flat)
+        components = alpha_components(flat, alpha, int(resolved["min_points"]))
+        boundary_seconds += time.perf_counter() - start
+        made = []
+        for shape, _ in components:
+            polygon = _straightened(orient(shape, 1.0), plane, segment, straighten)
+            if polygon is not None:
+                made.append(polygon)
+        polygons += made
+        if pictures:
+            drawings.append((segment, flat, [shape for shape, _ in components], [p.exterior for p in made]))
+    seconds["boundaries"] = boundary_seconds
+    lap("straightening")
+    seconds["straightening"] -= boundary_seconds
+    if pictures:
+        for segment, flat, boundaries, exteriors in drawings:
+            debug.draw_polygons(segment, flat, boundaries, exteriors, pictures / "polygons" / f"segment_{segment:03d}.png")
+        debug.draw_segments(cloud, labels, pictures / "segments.png")
+        lap("debug pictures")
+    seconds["total"] = sum(seconds.values())
+    return Reconstruction(polygons, labels, planes, seconds, resolved)
+
+
+def _debug_folder(debug_dir) -> Path | None:
+    if debug_dir is None:
+        return None
+    folder = Path(debug_dir)
+    try:
+        (folder / "polygons").mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise SnapwrightError(f"cannot create the folder ({exc.strerror})", folder) from None
+    return folder
+
+
+def _straightened(shape, plane: Plane, segment: int, settings: StraightenSettings) -> PlanarPolygon | None:
+    exterior = straighten_ring(np.asarray(shape.exterior.coords), settings)
+    if exterior is None:
+        return None
+    outline = shapely.Polygon(exterior)
+    holes, taken = [], []
+    for interior in shape.interiors:
+        if shapely.Polygon(interior).area < settings.d_max ** 2:
+            continue   # smaller than the smallest feature
+        hole = straighten_ring(np.asarray(interior.coords)[::-1], settings)
+        if hole is None:
+            continue
+        ring = shapely.Polygon(hole)
+        # straightening each ring on its own may move a hole onto the outline or another hole
+        if outline.contains(ring) and not any(ring.intersects(other) for other in taken):
+            holes.append(hole[::-1])
+            taken.append(ring)
+    return PlanarPolygon(plane, exterior, holes, segment)

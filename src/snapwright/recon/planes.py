@@ -1,0 +1,87 @@
+"""Robust plane per segment: least median of squares (Rousseeuw 1984), then least squares on its inliers.
+
+LMedS finds the dominant structure even when up to half the segment is a parallel
+structure RANSAC swept in with it (window panes behind a facade); refitting the
+inliers by least squares then gives the statistical efficiency LMedS lacks.
+Where the parallel structure lies within the noise of the main one, a cell-wise
+test of the mean residual removes it (see ``_coherent``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from snapwright.geometry import plane_frame
+from snapwright.recon.ransac import fit_plane
+
+TRIALS = 200
+SAMPLE_LIMIT = 5_000
+BAND = 3.0      # inliers within BAND robust standard deviations
+REFITS = 5
+CELL_POINTS = 16   # points per cell of the parallel-structure test
+CELL_Z = 2.5      # standard errors that make a cell parallel structure
+
+
+def lmeds_plane(points: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, float, np.ndarray]:
+    """(normal, offset, inlier mask) of the plane n . x = d best supported by ``points`` (N, 3).
+
+    Candidate planes through random triples are judged by the median squared
+    residual on (up to ``SAMPLE_LIMIT``) points; inliers lie within ``BAND`` robust
+    standard deviations of the best; the returned plane is their least-squares fit,
+    refined with the band recomputed around it ``REFITS`` times.
+    """
+    probe = points if len(points) <= SAMPLE_LIMIT else points[rng.choice(len(points), SAMPLE_LIMIT, replace=False)]
+    triples = probe[rng.integers(0, len(probe), (TRIALS, 3))]
+    normals = np.cross(triples[:, 1] - triples[:, 0], triples[:, 2] - triples[:, 0])
+    length = np.linalg.norm(normals, axis=1)
+    valid = length > 0
+    normals, triples = normals[valid] / length[valid, None], triples[valid]
+    offsets = np.einsum("ij,ij->i", normals, triples[:, 0])
+    medians = np.median((probe @ normals.T - offsets) ** 2, axis=0)
+    best = int(np.argmin(medians))
+    normal, offset = normals[best], offsets[best]
+    # robust scale with the small-sample correction of Rousseeuw and Leroy (1987)
+    sigma = 1.4826 * (1 + 5 / max(len(probe) - 3, 1)) * np.sqrt(medians[best])
+    inliers = np.ones(len(points), dtype=bool)
+    for _ in range(REFITS):
+        inliers = np.abs(points @ normal - offset) <= BAND * max(sigma, 1e-12)
+        if inliers.sum() < 3:
+            break
+        normal, offset = fit_plane(points[inliers])
+        residual = points[inliers] @ normal - offset
+        sigma = 1.4826 * np.median(np.abs(residual - np.median(residual)))
+    for _ in range(2):
+        coherent = _coherent(points, normal, offset, sigma, inliers)
+        if coherent.sum() < 3 or coherent.sum() == inliers.sum():
+            break
+        inliers = coherent
+        normal, offset = fit_plane(points[inliers])
+    return normal, offset, inliers
+
+
+def _coherent(points: np.ndarray, normal: np.ndarray, offset: float, sigma: float,
+              inliers: np.ndarray) -> np.ndarray:
+    """Inliers without the cells whose mean residual says they lie on a parallel plane.
+
+    A window pane set back by about the noise level cannot be told apart point by
+    point, but a cell of k points has a mean residual with standard error
+    sigma / sqrt(k): cells more than ``CELL_Z`` standard errors off the plane are a
+    parallel structure and leave the fit.
+    """
+    index = np.flatnonzero(inliers)
+    if len(index) < 4 * CELL_POINTS:
+        return inliers
+    u, v = plane_frame(normal)
+    local = points[index]
+    flat = np.column_stack([local @ u, local @ v])
+    extent = np.ptp(flat, axis=0)
+    cell = np.sqrt(max(extent[0] * extent[1], 1e-12) * CELL_POINTS / len(index))
+    key = np.floor((flat - flat.min(axis=0)) / cell).astype(np.int64)
+    cells, which, count = np.unique(key[:, 0] * (key[:, 1].max() + 1) + key[:, 1], return_inverse=True,
+                                    return_counts=True)
+    residual = local @ normal - offset
+    mean = np.bincount(which, residual) / count
+    off_plane = (np.abs(mean) * np.sqrt(count) > CELL_Z * max(sigma, 1e-12)) & (count >= CELL_POINTS // 2)
+    result = inliers.copy()
+    result[index[off_plane[which]]] = False
+    return result

@@ -1,0 +1,163 @@
+"""Planar segmentation by efficient RANSAC (Schnabel, Wahl and Klein 2007), seeded.
+
+The elements of the paper, for planes: minimal sets drawn locally (a random
+point and two of its nearest neighbours), candidates scored on a random subset
+of the remaining points, a persistent candidate pool re-scored after every
+extraction, the stopping rule "the chance of having missed a better shape is
+below ``probability``", inliers by distance ``epsilon`` and normal deviation,
+and the largest connected component on a bitmap of cell ``cluster_epsilon`` in
+the plane.  Points that no accepted shape claims stay unclaimed (-1).
+
+CGAL's implementation is not used because its Python binding offers no seed:
+two runs on the same cloud give different segments.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+from scipy.spatial import cKDTree
+
+from snapwright.geometry import plane_frame
+
+LOCAL_NEIGHBOURS = 24
+SUBSET_SIZE = 20_000
+BATCH = 64
+POOL_LIMIT = 600
+
+
+@dataclass(frozen=True)
+class RansacSettings:
+    epsilon: float              # inlier distance to the plane
+    cluster_epsilon: float      # bitmap cell for connectivity
+    min_points: int             # smallest segment
+    normal_threshold: float = 0.9  # |cos| between point normal and plane normal
+    probability: float = 0.01   # accepted chance of missing a larger shape
+    seed: int = 0
+
+
+def fit_plane(points: np.ndarray) -> tuple[np.ndarray, float]:
+    """Least-squares plane (unit normal, offset) through (N, 3) points: n . x = d."""
+    centre = points.mean(axis=0)
+    _, _, vt = np.linalg.svd(points - centre, full_matrices=False)
+    normal = vt[2]
+    return normal, float(normal @ centre)
+
+
+def segment_planes(points: np.ndarray, normals: np.ndarray, settings: RansacSettings) -> np.ndarray:
+    """(N,) segment index per point, -1 for unclaimed; segments ordered by extraction."""
+    rng = np.random.default_rng(settings.seed)
+    n = len(points)
+    labels = np.full(n, -1, dtype=np.int64)
+    remaining = np.ones(n, dtype=bool)
+    tree = cKDTree(points)
+    pool = np.zeros((0, 4))          # candidate planes (nx, ny, nz, d)
+    drawn = 0                        # candidates drawn so far (the stopping rule's T)
+    segment = 0
+    failures = 0
+    while remaining.sum() >= settings.min_points and failures < 50:
+        alive = np.flatnonzero(remaining)
+        subset = alive if len(alive) <= SUBSET_SIZE else rng.choice(alive, SUBSET_SIZE, replace=False)
+        scale = len(alive) / len(subset)
+        scores = _score(pool, points[subset], normals[subset], settings) * scale
+        keep = np.argsort(-scores)[:POOL_LIMIT]
+        pool, scores = pool[keep], scores[keep]
+        # draw until the best candidate is unlikely to be beaten by an undrawn one
+        while True:
+            best = float(scores.max()) if len(scores) else 0.0
+            target = max(best, settings.min_points)
+            chance = min(0.5 * target / len(alive), 1.0)   # local sampling: the seed on the shape
+            if drawn and (1 - chance) ** drawn < settings.probability:
+                break
+            fresh = _draw(rng, points, normals, alive, remaining, tree, settings)
+            drawn += BATCH
+            if len(fresh):
+                pool = np.vstack([pool, fresh])
+                scores = np.r_[scores, _score(fresh, points[subset], normals[subset], settings) * scale]
+        if not len(scores) or scores.max() < settings.min_points:
+            break
+        index = int(np.argmax(scores))
+        members = _extract(pool[index], points, normals, alive, settings)
+        pool = np.delete(pool, index, axis=0)
+        if len(members) < settings.min_points:
+            failures += 1
+            continue
+        labels[members] = segment
+        remaining[members] = False
+        segment += 1
+        drawn = int(drawn * 0.5)     # the pool is re-scored, but older draws count less
+    return labels
+
+
+def _draw(rng, points, normals, alive, remaining, tree, settings) -> np.ndarray:
+    seeds = rng.choice(alive, BATCH)
+    _, near = tree.query(points[seeds], k=LOCAL_NEIGHBOURS)
+    candidates = []
+    for seed, row in zip(seeds, near):
+        row = row[remaining[row] & (row != seed)]
+        if len(row) < 2:
+            continue
+        a, b = rng.choice(row, 2, replace=False)
+        trio = points[[seed, a, b]]
+        normal = np.cross(trio[1] - trio[0], trio[2] - trio[0])
+        length = np.linalg.norm(normal)
+        if length == 0:
+            continue
+        normal /= length
+        if np.all(np.abs(normals[[seed, a, b]] @ normal) >= settings.normal_threshold):
+            candidates.append(np.r_[normal, normal @ trio[0]])
+    return np.array(candidates).reshape(-1, 4)
+
+
+def _score(planes: np.ndarray, points: np.ndarray, normals: np.ndarray, settings: RansacSettings) -> np.ndarray:
+    if len(planes) == 0:
+        return np.zeros(0)
+    distance = np.abs(points @ planes[:, :3].T - planes[:, 3])
+    agree = np.abs(normals @ planes[:, :3].T) >= settings.normal_threshold
+    return np.count_nonzero((distance < settings.epsilon) & agree, axis=0).astype(np.float64)
+
+
+def _inliers(plane: np.ndarray, points, normals, candidates, settings, band: float | None = None) -> np.ndarray:
+    p, q = points[candidates], normals[candidates]
+    near = np.abs(p @ plane[:3] - plane[3]) < (band or settings.epsilon)
+    agree = np.abs(q @ plane[:3]) >= settings.normal_threshold
+    return candidates[near & agree]
+
+
+def _extract(plane, points, normals, alive, settings) -> np.ndarray:
+    """The candidate's inliers, refitted once, reduced to their largest connected component."""
+    members = _inliers(plane, points, normals, alive, settings)
+    if len(members) < 3:
+        return members
+    band = settings.epsilon
+    for _ in range(3):
+        if len(members) < 3:
+            return members
+        # widen the band to the segment's own noise (robust scale of the residuals), so
+        # that the tails of a noisy plane do not come back as parallel segments
+        normal, offset = fit_plane(points[members])
+        residual = points[members] @ normal - offset
+        band = max(settings.epsilon, 3.5 * 1.4826 * np.median(np.abs(residual - np.median(residual))))
+        members = _inliers(np.r_[normal, offset], points, normals, alive, settings, band)
+    return _largest_component(points[members], normal, settings.cluster_epsilon, members)
+
+
+def _largest_component(points, normal, cell, members) -> np.ndarray:
+    if len(members) == 0:
+        return members
+    u, v = plane_frame(normal)
+    grid = np.floor(np.column_stack([points @ u, points @ v]) / cell).astype(np.int64)
+    grid -= grid.min(axis=0)
+    shape = grid.max(axis=0) + 1
+    if shape[0] * shape[1] > 50_000_000:   # absurdly fine cell: fall back to no connectivity test
+        return members
+    occupied = np.zeros(shape, dtype=bool)
+    occupied[grid[:, 0], grid[:, 1]] = True
+    component, count = ndimage.label(occupied, structure=np.ones((3, 3)))
+    if count <= 1:
+        return members
+    of_point = component[grid[:, 0], grid[:, 1]]
+    largest = np.argmax(np.bincount(of_point)[1:]) + 1
+    return members[of_point == largest]

@@ -1,0 +1,263 @@
+"""Polygon straightening of a noisy boundary ring (thesis section 5.4.2 and 5.4.3).
+
+1. Smooth regions by forward search: from a vertex and its two ring neighbours,
+   repeatedly add the nearby vertex with the smallest residual to the line
+   fitted so far, until the region's diameter would exceed ``d_max``.
+   p and q are neighbours when each lies in the other's region.
+2. 2D normals: initialised by PCA of each region, oriented by the ring order,
+   then smoothed by E1 = sum_N w_pq |n_p - n_q|^2 + lambda sum |n_p - n0_p|^2
+   with w_pq = exp(-(theta_pq / sigma)^2), three re-weighted iterations.
+3. Positions p' = p + t_p n_p minimising E2 = sum_N w_pq (|(p'-q').n_q|^2 +
+   |(q'-p').n_p|^2) + mu sum t_p^2 (linear in t: one iteration).
+4. Corners: vertices whose normal is nearly parallel to both ring neighbours'
+   are edge vertices; runs of them give least-squares lines, successive lines
+   meet at corners.  Isolated vertices (no neighbour) take no part.
+
+Rings run with the region on their left (exterior counter-clockwise, holes
+clockwise), so normals point out of the region.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sparse
+from scipy.sparse.linalg import spsolve
+import shapely
+import shapely.geometry.polygon
+
+MAX_WINDOW = 40
+
+
+@dataclass(frozen=True)
+class StraightenSettings:
+    d_max: float                 # smooth-region diameter: the smallest feature kept
+    sigma_degrees: float = 20.0
+    lam: float = 0.1
+    mu: float = 0.1
+    edge_degrees: float = 10.0   # "almost parallel" normals of an edge vertex
+    iterations: int = 3
+
+
+def straighten_ring(ring: np.ndarray, settings: StraightenSettings) -> np.ndarray | None:
+    """Corners (k, 2) of the coarse polygon approximating the closed ring (V, 2), or None."""
+    ring = _drop_repeats(np.asarray(ring, dtype=np.float64))
+    if len(ring) < 4:
+        return None
+    regions, window = forward_search(ring, settings.d_max)
+    pairs = neighbour_pairs(regions, window)
+    normals0 = initial_normals(ring, regions, window)
+    normals, weights = smooth_normals(normals0, pairs, settings)
+    moved = smooth_positions(ring, normals, pairs, weights, settings.mu)
+    isolated = np.ones(len(ring), dtype=bool)
+    isolated[pairs.ravel()] = False
+    corners = detect_corners(moved, normals, isolated, settings)
+    if corners is None or len(corners) < 3:
+        return None
+    return _clean(corners, settings.d_max)
+
+
+def _clean(corners: np.ndarray, d_max: float) -> np.ndarray | None:
+    """Drop jogs below the feature size and repair self-intersections near corners."""
+    polygon = shapely.Polygon(corners)
+    if not polygon.is_valid:
+        parts = shapely.make_valid(polygon)
+        parts = [g for g in getattr(parts, "geoms", [parts]) if isinstance(g, shapely.Polygon)]
+        if not parts:
+            return None
+        polygon = max(parts, key=lambda g: g.area)
+    polygon = polygon.simplify(d_max / 3, preserve_topology=True)
+    if polygon.is_empty or not polygon.is_valid or polygon.area <= 0:
+        return None
+    ring = shapely.geometry.polygon.orient(polygon, 1.0).exterior.coords
+    return np.asarray(ring)[:-1]
+
+
+def _drop_repeats(ring: np.ndarray) -> np.ndarray:
+    if len(ring) > 1 and np.allclose(ring[0], ring[-1]):
+        ring = ring[:-1]
+    step = np.linalg.norm(ring - np.roll(ring, 1, axis=0), axis=1)
+    return ring[step > 0]
+
+
+def forward_search(ring: np.ndarray, d_max: float) -> tuple[np.ndarray, np.ndarray]:
+    """(V, M) membership of each vertex's smooth region over its ring window (V, M) of indices."""
+    count = len(ring)
+    spacing = np.median(np.linalg.norm(ring - np.roll(ring, 1, axis=0), axis=1))
+    half = int(min(MAX_WINDOW, max(2, np.ceil(d_max / max(spacing, 1e-12))), (count - 1) // 2))
+    offsets = np.arange(-half, half + 1)
+    window = (np.arange(count)[:, None] + offsets) % count
+    local = ring[window]                                          # (V, M, 2)
+    reach = np.linalg.norm(local - ring[:, None], axis=2) <= d_max
+    member = np.zeros(window.shape, dtype=bool)
+    member[:, half - 1:half + 2] = True
+    active = np.ones(count, dtype=bool)
+    diameter = np.max(np.linalg.norm(local[:, half - 1:half + 2, None] - local[:, None, half - 1:half + 2], axis=3),
+                      axis=(1, 2))
+    for _ in range(len(offsets) - 3):
+        if not active.any():
+            break
+        centre, normal = _line_fits(local, member)
+        residual = np.abs(np.einsum("vmk,vk->vm", local - centre[:, None], normal))
+        residual[member | ~reach] = np.inf
+        pick = np.argmin(residual, axis=1)
+        rows = np.arange(count)
+        candidate = local[rows, pick]
+        far = np.where(member, np.linalg.norm(local - candidate[:, None], axis=2), 0).max(axis=1)
+        grows = active & np.isfinite(residual[rows, pick]) & (np.maximum(diameter, far) <= d_max)
+        member[rows[grows], pick[grows]] = True
+        diameter[grows] = np.maximum(diameter[grows], far[grows])
+        active &= grows
+    return member, window
+
+
+def _line_fits(local: np.ndarray, member: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Centroid (V, 2) and unit normal (V, 2) of the least-squares line through each region."""
+    weight = member.astype(np.float64)
+    centre = np.einsum("vm,vmk->vk", weight, local) / weight.sum(axis=1, keepdims=True)
+    offset = (local - centre[:, None]) * weight[..., None]
+    covariance = np.einsum("vmi,vmj->vij", offset, offset)
+    _, vectors = np.linalg.eigh(covariance)
+    return centre, vectors[:, :, 0]
+
+
+def neighbour_pairs(member: np.ndarray, window: np.ndarray) -> np.ndarray:
+    """(E, 2) unordered pairs p < q with q in Q_p and p in Q_q."""
+    rows, cols = np.nonzero(member)
+    p, q = rows, window[rows, cols]
+    keep = p != q
+    p, q = p[keep], q[keep]
+    directed = set(zip(p.tolist(), q.tolist()))
+    mutual = [(a, b) for a, b in directed if a < b and (b, a) in directed]
+    return np.array(sorted(mutual), dtype=np.int64).reshape(-1, 2)
+
+
+def initial_normals(ring: np.ndarray, member: np.ndarray, window: np.ndarray) -> np.ndarray:
+    """PCA normals of the smooth regions, pointing to the right of the ring's direction."""
+    _, normal = _line_fits(ring[window], member)
+    tangent = np.roll(ring, -1, axis=0) - np.roll(ring, 1, axis=0)
+    right = np.column_stack([tangent[:, 1], -tangent[:, 0]])
+    flip = np.einsum("ij,ij->i", normal, right) < 0
+    normal[flip] *= -1
+    return normal
+
+
+def _weights(normals: np.ndarray, pairs: np.ndarray, sigma: float) -> np.ndarray:
+    cosine = np.clip(np.einsum("ij,ij->i", normals[pairs[:, 0]], normals[pairs[:, 1]]), -1, 1)
+    return np.exp(-(np.arccos(cosine) / sigma) ** 2)
+
+
+def smooth_normals(normals0: np.ndarray, pairs: np.ndarray, settings: StraightenSettings
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """Minimise E1 by re-weighted least squares; returns normals and the final pair weights."""
+    count = len(normals0)
+    sigma = np.radians(settings.sigma_degrees)
+    normals = normals0.copy()
+    weights = _weights(normals, pairs, sigma)
+    for _ in range(settings.iterations):
+        w = sparse.coo_matrix((np.r_[weights, weights], (np.r_[pairs[:, 0], pairs[:, 1]],
+                                                          np.r_[pairs[:, 1], pairs[:, 0]])), shape=(count, count))
+        laplacian = sparse.diags(np.asarray(w.sum(axis=1)).ravel()) - w
+        system = (laplacian + settings.lam * sparse.identity(count)).tocsc()
+        solved = np.column_stack([spsolve(system, settings.lam * normals0[:, k]) for k in range(2)])
+        length = np.linalg.norm(solved, axis=1, keepdims=True)
+        normals = np.where(length > 0, solved / np.maximum(length, 1e-300), normals0)
+        weights = _weights(normals, pairs, sigma)
+    return normals, weights
+
+
+def smooth_positions(ring: np.ndarray, normals: np.ndarray, pairs: np.ndarray, weights: np.ndarray,
+                     mu: float) -> np.ndarray:
+    """Minimise E2 over displacements along the normals; returns the moved vertices."""
+    count = len(ring)
+    p, q = pairs[:, 0], pairs[:, 1]
+    root = np.sqrt(weights)
+    dot = np.einsum("ij,ij->i", normals[p], normals[q])
+    edges = len(pairs)
+    # residual 1: (p - q).n_q + t_p (n_p.n_q) - t_q ; residual 2: (q - p).n_p + t_q (n_p.n_q) - t_p
+    rows = np.r_[np.arange(edges), np.arange(edges), edges + np.arange(edges), edges + np.arange(edges),
+                 2 * edges + np.arange(count)]
+    cols = np.r_[p, q, q, p, np.arange(count)]
+    values = np.r_[root * dot, -root, root * dot, -root, np.full(count, np.sqrt(mu))]
+    a = sparse.csr_matrix((values, (rows, cols)), shape=(2 * edges + count, count))
+    c = np.r_[root * np.einsum("ij,ij->i", ring[p] - ring[q], normals[q]),
+              root * np.einsum("ij,ij->i", ring[q] - ring[p], normals[p]), np.zeros(count)]
+    t = spsolve((a.T @ a).tocsc(), -(a.T @ c))
+    return ring + t[:, None] * normals
+
+
+def detect_corners(points: np.ndarray, normals: np.ndarray, isolated: np.ndarray,
+                   settings: StraightenSettings) -> np.ndarray | None:
+    """Intersections of the least-squares lines through successive runs of edge vertices."""
+    parallel = np.cos(np.radians(settings.edge_degrees))
+    before = np.einsum("ij,ij->i", normals, np.roll(normals, 1, axis=0)) >= parallel
+    after = np.einsum("ij,ij->i", normals, np.roll(normals, -1, axis=0)) >= parallel
+    edge = before & after & ~isolated
+    runs = _cyclic_runs(edge)
+    lines = [_fit_line(points[run]) for run in runs
+             if len(run) >= 3 and np.linalg.norm(points[run[-1]] - points[run[0]]) >= settings.d_max / 2]
+    lines = _merge_collinear(lines, settings)
+    if len(lines) < 3:
+        return None
+    corners = []
+    for (ca, da, first_a, last_a), (cb, db, first_b, _) in zip(lines, lines[1:] + lines[:1]):
+        cross = da[0] * db[1] - da[1] * db[0]
+        if abs(cross) < np.sin(np.radians(settings.edge_degrees)):
+            corners += [last_a, first_b]            # a step between parallel edges
+            continue
+        s = ((cb - ca)[0] * db[1] - (cb - ca)[1] * db[0]) / cross
+        corner = ca + s * da
+        if min(np.linalg.norm(corner - last_a), np.linalg.norm(corner - first_b)) > 2 * settings.d_max:
+            corners += [last_a, first_b]            # lines meet far away: keep the run ends
+        else:
+            corners.append(corner)
+    return np.array(corners)
+
+
+def _cyclic_runs(flags: np.ndarray) -> list[np.ndarray]:
+    count = len(flags)
+    if flags.all():
+        return [np.arange(count)]
+    start = int(np.flatnonzero(~flags)[0])
+    order = (np.arange(count) + start) % count
+    runs, current = [], []
+    for index in order:
+        if flags[index]:
+            current.append(index)
+        elif current:
+            runs.append(np.array(current))
+            current = []
+    if current:
+        runs.append(np.array(current))
+    return runs
+
+
+def _fit_line(points: np.ndarray):
+    """(centre, unit direction along the run, first and last vertex projected onto the line)."""
+    centre = points.mean(axis=0)
+    _, _, vt = np.linalg.svd(points - centre, full_matrices=False)
+    direction = vt[0] if vt[0] @ (points[-1] - points[0]) >= 0 else -vt[0]
+    project = lambda x: centre + ((x - centre) @ direction) * direction
+    return centre, direction, project(points[0]), project(points[-1]), points
+
+
+def _merge_collinear(lines, settings):
+    """Join successive runs that lie on one line (a run broken by noise); drop the point lists."""
+    parallel = np.cos(np.radians(settings.edge_degrees))
+    merged = list(lines)
+    changed = True
+    while changed and len(merged) > 3:
+        changed = False
+        for i in range(len(merged)):
+            a, b = merged[i], merged[(i + 1) % len(merged)]
+            across = np.array([-a[1][1], a[1][0]])
+            offset = np.median(np.abs((b[4] - a[0]) @ across))
+            if a[1] @ b[1] >= parallel and offset < settings.d_max / 2:
+                joined = _fit_line(np.vstack([a[4], b[4]]))
+                j = (i + 1) % len(merged)
+                merged[i] = joined
+                del merged[j]
+                changed = True
+                break
+    return [line[:4] for line in merged]
