@@ -17,7 +17,6 @@ from snapwright.io.pointcloud import PointCloud
 from snapwright.model import PlanarPolygon, Plane
 from snapwright.recon.boundary import alpha_components
 from snapwright.recon.normals import estimate_normals
-from snapwright.recon.planes import lmeds_plane
 from snapwright.recon.ransac import RansacSettings, segment_planes
 from snapwright.recon.straighten import StraightenSettings, straighten_ring
 
@@ -35,7 +34,7 @@ class ReconstructParams:
     cluster_epsilon: float | None = None    # RANSAC connectivity cell; default 5 s
     min_points: int | None = None           # smallest segment; default max(12, 0.003 N)
     alpha_factor: float = 3.0               # alpha = alpha_factor x in-plane mean spacing of the segment
-    d_max: float | None = None              # straightening feature size; default max(0.02 D, 8 s)
+    d_max: float | None = None              # straightening feature size; default max(0.03 D, 4 s)
     sigma_degrees: float = 20.0
     lam: float = 0.1
     mu: float = 0.1
@@ -49,7 +48,7 @@ class ReconstructParams:
         "min_points": "fewest points of a segment or polygon (default max(12, 0.3%% of the points))",
         "alpha_factor": "alpha-shape radius as a multiple of the segment's in-plane point spacing",
         "d_max": "straightening: diameter of smooth regions, the smallest feature kept "
-                 "(default max(0.02 x diagonal, 8 x spacing))",
+                 "(default max(0.03 x diagonal, 4 x spacing))",
         "sigma_degrees": "straightening: width of the normal-similarity weight (degrees)",
         "lam": "straightening: weight keeping normals near their PCA start (lambda)",
         "mu": "straightening: weight keeping vertices near their start (mu)",
@@ -119,20 +118,14 @@ def reconstruct(cloud: PointCloud, debug_dir: str | os.PathLike | None = None, *
                 "epsilon": settings.epsilon or 0.01 * diagonal,
                 "cluster_epsilon": settings.cluster_epsilon or 5 * spacing,
                 "min_points": settings.min_points or max(12, int(0.003 * len(points))),
-                "d_max": settings.d_max or max(0.02 * diagonal, 8 * spacing)}
-    labels = segment_planes(points, normals, RansacSettings(
+                "d_max": settings.d_max or max(0.03 * diagonal, 4 * spacing)}
+    labels, fitted = segment_planes(points, normals, RansacSettings(
         resolved["epsilon"], resolved["cluster_epsilon"], int(resolved["min_points"]),
         settings.normal_threshold, seed=settings.seed))
     lap("segmentation")
 
-    rng = np.random.default_rng(settings.seed)
-    planes, members = [], []
-    for segment in range(labels.max() + 1):
-        index = np.flatnonzero(labels == segment)
-        normal, offset, inliers = lmeds_plane(points[index], rng)
-        planes.append(Plane(normal, offset))
-        members.append(index[inliers])
-    lap("planes")
+    planes = [Plane(*_outward(normal, offset, normals[labels == k])) for k, (normal, offset) in enumerate(fitted)]
+    members = [np.flatnonzero(labels == k) for k in range(len(planes))]
 
     straighten = StraightenSettings(resolved["d_max"], settings.sigma_degrees, settings.lam, settings.mu)
     polygons: list[PlanarPolygon] = []
@@ -165,6 +158,13 @@ def reconstruct(cloud: PointCloud, debug_dir: str | os.PathLike | None = None, *
         lap("debug pictures")
     seconds["total"] = sum(seconds.values())
     return Reconstruction(polygons, labels, planes, seconds, resolved)
+
+
+def _outward(normal: np.ndarray, offset: float, point_normals: np.ndarray) -> tuple[np.ndarray, float]:
+    """The plane with its normal turned to agree with the majority of its points' normals."""
+    if np.sum(np.sign(point_normals @ normal)) < 0:
+        return -normal, -offset
+    return normal, offset
 
 
 def _debug_folder(debug_dir) -> Path | None:

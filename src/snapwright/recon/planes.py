@@ -10,9 +10,9 @@ test of the mean residual removes it (see ``_coherent``).
 from __future__ import annotations
 
 import numpy as np
+from scipy import ndimage
 
 from snapwright.geometry import plane_frame
-from snapwright.recon.ransac import fit_plane
 
 TRIALS = 200
 SAMPLE_LIMIT = 5_000
@@ -22,13 +22,23 @@ CELL_POINTS = 16   # points per cell of the parallel-structure test
 CELL_Z = 2.5      # standard errors that make a cell parallel structure
 
 
+def fit_plane(points: np.ndarray) -> tuple[np.ndarray, float]:
+    """Least-squares plane (unit normal, offset) through (N, 3) points: n . x = d."""
+    centre = points.mean(axis=0)
+    _, _, vt = np.linalg.svd(points - centre, full_matrices=False)
+    normal = vt[2]
+    return normal, float(normal @ centre)
+
+
+
 def lmeds_plane(points: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, float, np.ndarray]:
-    """(normal, offset, inlier mask) of the plane n . x = d best supported by ``points`` (N, 3).
+    """(normal, offset, member mask) of the plane n . x = d best supported by ``points`` (N, 3).
 
     Candidate planes through random triples are judged by the median squared
     residual on (up to ``SAMPLE_LIMIT``) points; inliers lie within ``BAND`` robust
     standard deviations of the best; the returned plane is their least-squares fit,
-    refined with the band recomputed around it ``REFITS`` times.
+    refined with the band recomputed around it ``REFITS`` times, then without the
+    cells of a parallel structure.  Members are the points within the final band.
     """
     probe = points if len(points) <= SAMPLE_LIMIT else points[rng.choice(len(points), SAMPLE_LIMIT, replace=False)]
     triples = probe[rng.integers(0, len(probe), (TRIALS, 3))]
@@ -50,13 +60,16 @@ def lmeds_plane(points: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarra
         normal, offset = fit_plane(points[inliers])
         residual = points[inliers] @ normal - offset
         sigma = 1.4826 * np.median(np.abs(residual - np.median(residual)))
+    fitted = inliers
     for _ in range(2):
-        coherent = _coherent(points, normal, offset, sigma, inliers)
-        if coherent.sum() < 3 or coherent.sum() == inliers.sum():
+        coherent = _coherent(points, normal, offset, sigma, fitted)
+        if coherent.sum() < 3 or coherent.sum() == fitted.sum():
             break
-        inliers = coherent
-        normal, offset = fit_plane(points[inliers])
-    return normal, offset, inliers
+        fitted = coherent
+        normal, offset = fit_plane(points[fitted])
+    # the band, not the coherent cells, decides membership: a pane within the noise
+    # belongs to its wall's polygon, it only must not tilt or shift the wall's plane
+    return normal, offset, np.abs(points @ normal - offset) <= BAND * max(sigma, 1e-12)
 
 
 def _coherent(points: np.ndarray, normal: np.ndarray, offset: float, sigma: float,
@@ -77,11 +90,20 @@ def _coherent(points: np.ndarray, normal: np.ndarray, offset: float, sigma: floa
     extent = np.ptp(flat, axis=0)
     cell = np.sqrt(max(extent[0] * extent[1], 1e-12) * CELL_POINTS / len(index))
     key = np.floor((flat - flat.min(axis=0)) / cell).astype(np.int64)
-    cells, which, count = np.unique(key[:, 0] * (key[:, 1].max() + 1) + key[:, 1], return_inverse=True,
-                                    return_counts=True)
+    shape = key.max(axis=0) + 1
+    if shape[0] * shape[1] > 4_000_000:
+        return inliers
     residual = local @ normal - offset
-    mean = np.bincount(which, residual) / count
-    off_plane = (np.abs(mean) * np.sqrt(count) > CELL_Z * max(sigma, 1e-12)) & (count >= CELL_POINTS // 2)
+    total = np.zeros(shape)
+    count = np.zeros(shape)
+    np.add.at(total, (key[:, 0], key[:, 1]), residual)
+    np.add.at(count, (key[:, 0], key[:, 1]), 1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        z = np.abs(total / count) * np.sqrt(count) / max(sigma, 1e-12)
+    flagged = (z > CELL_Z) & (count >= CELL_POINTS // 2)
+    # a pane's border cells hold only part of it and stay under the threshold: take them too
+    flagged = ndimage.binary_dilation(flagged, structure=np.ones((3, 3), dtype=bool))
+    off_plane = flagged[key[:, 0], key[:, 1]]
     result = inliers.copy()
-    result[index[off_plane[which]]] = False
+    result[index[off_plane]] = False
     return result

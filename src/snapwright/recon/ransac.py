@@ -21,6 +21,7 @@ from scipy import ndimage
 from scipy.spatial import cKDTree
 
 from snapwright.geometry import plane_frame
+from snapwright.recon.planes import fit_plane, lmeds_plane
 
 LOCAL_NEIGHBOURS = 24
 SUBSET_SIZE = 20_000
@@ -38,16 +39,14 @@ class RansacSettings:
     seed: int = 0
 
 
-def fit_plane(points: np.ndarray) -> tuple[np.ndarray, float]:
-    """Least-squares plane (unit normal, offset) through (N, 3) points: n . x = d."""
-    centre = points.mean(axis=0)
-    _, _, vt = np.linalg.svd(points - centre, full_matrices=False)
-    normal = vt[2]
-    return normal, float(normal @ centre)
+def segment_planes(points: np.ndarray, normals: np.ndarray, settings: RansacSettings
+                   ) -> tuple[np.ndarray, list[tuple[np.ndarray, float]]]:
+    """(N,) segment index per point (-1: unclaimed) and each segment's robust plane (normal, offset).
 
-
-def segment_planes(points: np.ndarray, normals: np.ndarray, settings: RansacSettings) -> np.ndarray:
-    """(N,) segment index per point, -1 for unclaimed; segments ordered by extraction."""
+    Every extracted shape is refitted by least median of squares at once; the
+    points off that plane (a parallel structure swept in with it) go back to the
+    unclaimed points, where a later shape may claim them.
+    """
     rng = np.random.default_rng(settings.seed)
     n = len(points)
     labels = np.full(n, -1, dtype=np.int64)
@@ -57,6 +56,7 @@ def segment_planes(points: np.ndarray, normals: np.ndarray, settings: RansacSett
     drawn = 0                        # candidates drawn so far (the stopping rule's T)
     segment = 0
     failures = 0
+    planes: list[tuple[np.ndarray, float]] = []
     while remaining.sum() >= settings.min_points and failures < 50:
         alive = np.flatnonzero(remaining)
         subset = alive if len(alive) <= SUBSET_SIZE else rng.choice(alive, SUBSET_SIZE, replace=False)
@@ -81,34 +81,38 @@ def segment_planes(points: np.ndarray, normals: np.ndarray, settings: RansacSett
         index = int(np.argmax(scores))
         members = _extract(pool[index], points, normals, alive, settings)
         pool = np.delete(pool, index, axis=0)
+        if len(members) >= settings.min_points:
+            members, normal, offset = _robust_members(members, points, normals, alive, settings, rng)
         if len(members) < settings.min_points:
             failures += 1
             continue
         labels[members] = segment
         remaining[members] = False
+        planes.append((normal, offset))
         segment += 1
-        drawn = int(drawn * 0.5)     # the pool is re-scored, but older draws count less
-    return labels
+    return labels, planes
 
 
 def _draw(rng, points, normals, alive, remaining, tree, settings) -> np.ndarray:
+    """A batch of candidate planes, each through a random remaining point and two of its neighbours."""
     seeds = rng.choice(alive, BATCH)
     _, near = tree.query(points[seeds], k=LOCAL_NEIGHBOURS)
-    candidates = []
-    for seed, row in zip(seeds, near):
-        row = row[remaining[row] & (row != seed)]
-        if len(row) < 2:
-            continue
-        a, b = rng.choice(row, 2, replace=False)
-        trio = points[[seed, a, b]]
-        normal = np.cross(trio[1] - trio[0], trio[2] - trio[0])
-        length = np.linalg.norm(normal)
-        if length == 0:
-            continue
-        normal /= length
-        if np.all(np.abs(normals[[seed, a, b]] @ normal) >= settings.normal_threshold):
-            candidates.append(np.r_[normal, normal @ trio[0]])
-    return np.array(candidates).reshape(-1, 4)
+    usable = remaining[near] & (near != seeds[:, None])
+    # two random usable neighbours per seed: the two smallest random keys among usable ones
+    keys = np.where(usable, rng.random(near.shape), np.inf)
+    order = np.argsort(keys, axis=1)[:, :2]
+    chosen = np.take_along_axis(near, order, axis=1)
+    ok = np.isfinite(np.take_along_axis(keys, order, axis=1)).all(axis=1)
+    trio = np.stack([seeds, chosen[:, 0], chosen[:, 1]], axis=1)[ok]
+    corners = points[trio]
+    normal = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    length = np.linalg.norm(normal, axis=1)
+    good = length > 0
+    normal = normal[good] / length[good, None]
+    trio, corners = trio[good], corners[good]
+    agree = np.all(np.abs(np.einsum("tkj,tj->tk", normals[trio], normal)) >= settings.normal_threshold, axis=1)
+    normal, corners = normal[agree], corners[agree]
+    return np.column_stack([normal, np.einsum("ij,ij->i", normal, corners[:, 0])])
 
 
 def _score(planes: np.ndarray, points: np.ndarray, normals: np.ndarray, settings: RansacSettings) -> np.ndarray:
@@ -139,9 +143,29 @@ def _extract(plane, points, normals, alive, settings) -> np.ndarray:
         # that the tails of a noisy plane do not come back as parallel segments
         normal, offset = fit_plane(points[members])
         residual = points[members] @ normal - offset
-        band = max(settings.epsilon, 3.5 * 1.4826 * np.median(np.abs(residual - np.median(residual))))
+        band = min(2 * settings.epsilon,
+                   max(settings.epsilon, 3.5 * 1.4826 * np.median(np.abs(residual - np.median(residual)))))
         members = _inliers(np.r_[normal, offset], points, normals, alive, settings, band)
     return _largest_component(points[members], normal, settings.cluster_epsilon, members)
+
+
+def _robust_members(members, points, normals, alive, settings, rng):
+    """Refit the shape by LMedS on every nearby point, so the dominant layer wins.
+
+    RANSAC's best plane can sit between a facade and panes set back by about the
+    noise level, holding parts of both; LMedS over all points within three bands of
+    it, across the shape's footprint, finds the dominant layer, whose band then
+    decides the members.
+    """
+    normal, offset = fit_plane(points[members])
+    wide = _inliers(np.r_[normal, offset], points, normals, alive, settings, 3 * settings.epsilon)
+    u, v = plane_frame(normal)
+    own = np.column_stack([points[members] @ u, points[members] @ v])
+    near = np.column_stack([points[wide] @ u, points[wide] @ v])
+    lo, hi = own.min(axis=0) - settings.cluster_epsilon, own.max(axis=0) + settings.cluster_epsilon
+    wide = wide[np.all((near >= lo) & (near <= hi), axis=1)]
+    normal, offset, inliers = lmeds_plane(points[wide], rng)
+    return wide[inliers], normal, offset
 
 
 def _largest_component(points, normal, cell, members) -> np.ndarray:

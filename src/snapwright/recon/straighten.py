@@ -11,7 +11,9 @@
    |(q'-p').n_p|^2) + mu sum t_p^2 (linear in t: one iteration).
 4. Corners: vertices whose normal is nearly parallel to both ring neighbours'
    are edge vertices; runs of them give least-squares lines, successive lines
-   meet at corners.  Isolated vertices (no neighbour) take no part.
+   meet at corners.  Isolated vertices (no neighbour) take no part.  Where fewer
+   than three runs exist (small or sparse components), the smoothed ring is
+   simplified instead (Douglas-Peucker, tolerance d_max / 3).
 
 Rings run with the region on their left (exterior counter-clockwise, holes
 clockwise), so normals point out of the region.
@@ -28,6 +30,7 @@ import shapely
 import shapely.geometry.polygon
 
 MAX_WINDOW = 40
+RUN_EXTENT = 1.0   # shortest run of edge vertices that makes an edge line, in d_max
 
 
 @dataclass(frozen=True)
@@ -54,7 +57,8 @@ def straighten_ring(ring: np.ndarray, settings: StraightenSettings) -> np.ndarra
     isolated[pairs.ravel()] = False
     corners = detect_corners(moved, normals, isolated, settings)
     if corners is None or len(corners) < 3:
-        return None
+        # too few straight runs (a small or sparse component): the smoothed ring, simplified
+        return _clean(moved, settings.d_max)
     return _clean(corners, settings.d_max)
 
 
@@ -196,7 +200,7 @@ def detect_corners(points: np.ndarray, normals: np.ndarray, isolated: np.ndarray
     edge = before & after & ~isolated
     runs = _cyclic_runs(edge)
     lines = [_fit_line(points[run]) for run in runs
-             if len(run) >= 3 and np.linalg.norm(points[run[-1]] - points[run[0]]) >= settings.d_max / 2]
+             if len(run) >= 3 and np.linalg.norm(points[run[-1]] - points[run[0]]) >= settings.d_max * RUN_EXTENT]
     lines = _merge_collinear(lines, settings)
     if len(lines) < 3:
         return None
@@ -208,8 +212,10 @@ def detect_corners(points: np.ndarray, normals: np.ndarray, isolated: np.ndarray
             continue
         s = ((cb - ca)[0] * db[1] - (cb - ca)[1] * db[0]) / cross
         corner = ca + s * da
-        if min(np.linalg.norm(corner - last_a), np.linalg.norm(corner - first_b)) > 2 * settings.d_max:
-            corners += [last_a, first_b]            # lines meet far away: keep the run ends
+        if np.min(np.linalg.norm(points - corner, axis=1)) > settings.d_max / 2:
+            # the lines meet away from the boundary (a poorly determined short edge):
+            # the corner is where the two runs end
+            corners.append((last_a + first_b) / 2)
         else:
             corners.append(corner)
     return np.array(corners)
