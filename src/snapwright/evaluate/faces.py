@@ -46,7 +46,7 @@ class FaceReport:
     truth_vertices: int
 
 
-def truth_regions(truth: PolygonMesh, tolerance: float = 1e-6) -> tuple[list[Region], np.ndarray]:
+def truth_regions(truth: PolygonMesh, tolerance: float = 1e-4) -> tuple[list[Region], np.ndarray]:
     """Merged coplanar, edge-connected faces; also the region index of every truth face."""
     planes = []
     for face in truth.faces:

@@ -6,20 +6,40 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from snapwright.errors import SnapwrightError
+from snapwright.io.voxel import VoxelThinner
+from snapwright.io.pointcloud import PointCloud
 
 
-def estimate_normals(points: np.ndarray, k: int = 16, chunk: int = 200_000) -> np.ndarray:
-    """(N, 3) unit normals of (N, 3) ``points`` from the covariance of their ``k`` nearest neighbours.
+def estimate_normals(points: np.ndarray, k: int = 16, scale: float = 0.0, chunk: int = 200_000) -> np.ndarray:
+    """(N, 3) unit normals of (N, 3) ``points`` from the covariance of ``k`` nearest neighbours.
 
-    Normals are oriented away from the cloud's vertical axis through its centroid
-    (outward for a building seen from outside); horizontal surfaces whose normal
-    is nearly vertical point up, since scans see roofs from above.
+    With ``scale`` > 0 the neighbourhoods are taken in the cloud thinned to one point
+    per voxel of that size, and each point gets the normal of its nearest thinned
+    point: on dense, noisy scans a neighbourhood of k raw points is smaller than the
+    noise, and this is also much faster.  Normals are oriented away from the cloud's
+    vertical axis through its centroid (outward for a building seen from outside);
+    near-vertical normals point up, since scans see roofs from above.
     """
     points = np.asarray(points, dtype=np.float64)
     if not 3 <= k <= 1000:
         raise SnapwrightError(f"must be between 3 and 1000, got {k}", "k (neighbours for normals)")
     if len(points) < k:
         raise SnapwrightError(f"needs at least {k} points for normals, the cloud has {len(points)}", "cloud")
+    support = points
+    if scale > 0:
+        thinner = VoxelThinner(points.min(axis=0), scale)
+        thinner.add(PointCloud(points))
+        support = thinner.result().points
+        if len(support) < k:
+            support = points
+    normals = _pca_normals(support, k, chunk)
+    if support is not points:
+        _, nearest = cKDTree(support).query(points, k=1)
+        normals = normals[nearest]
+    return _orient(points, normals)
+
+
+def _pca_normals(points: np.ndarray, k: int, chunk: int) -> np.ndarray:
     tree = cKDTree(points)
     normals = np.empty_like(points)
     for start in range(0, len(points), chunk):
@@ -29,7 +49,7 @@ def estimate_normals(points: np.ndarray, k: int = 16, chunk: int = 200_000) -> n
         covariance = np.einsum("nki,nkj->nij", centred, centred)
         _, vectors = np.linalg.eigh(covariance)                      # ascending eigenvalues
         normals[start:start + chunk] = vectors[:, :, 0]
-    return _orient(points, normals)
+    return normals
 
 
 def _orient(points: np.ndarray, normals: np.ndarray) -> np.ndarray:

@@ -29,6 +29,7 @@ class ReconstructParams:
     """
 
     normal_neighbours: int = 16
+    normal_scale: float | None = None       # voxel of the PCA neighbourhoods; default max(s, 0.005 D)
     epsilon: float | None = None            # RANSAC inlier distance; default 0.01 D
     normal_threshold: float = 0.9           # RANSAC: |cos| of normal deviation (about 25 degrees)
     cluster_epsilon: float | None = None    # RANSAC connectivity cell; default 5 s
@@ -42,6 +43,8 @@ class ReconstructParams:
 
     HELP = {
         "normal_neighbours": "neighbours for PCA normals (used when the cloud has none)",
+        "normal_scale": "voxel size of the cloud the PCA neighbourhoods are taken from "
+                        "(default max(spacing, 0.005 x diagonal))",
         "epsilon": "RANSAC: largest point-to-plane distance of an inlier (default 0.01 x diagonal)",
         "normal_threshold": "RANSAC: smallest |cos| between point normal and plane normal",
         "cluster_epsilon": "RANSAC: cell size of the connectivity bitmap (default 5 x spacing)",
@@ -56,7 +59,7 @@ class ReconstructParams:
     }
 
     def check(self) -> None:
-        for name in ("epsilon", "cluster_epsilon", "d_max"):
+        for name in ("normal_scale", "epsilon", "cluster_epsilon", "d_max"):
             value = getattr(self, name)
             if value is not None and not (np.isfinite(value) and value > 0):
                 raise SnapwrightError(f"must be a positive length, got {value}", f"--{name.replace('_', '-')}")
@@ -111,7 +114,8 @@ def reconstruct(cloud: PointCloud, debug_dir: str | os.PathLike | None = None, *
     diagonal, spacing = cloud.diagonal, mean_spacing(points)
     normals = cloud.normals
     if normals is None:
-        normals = estimate_normals(points, min(settings.normal_neighbours, len(points)))
+        normals = estimate_normals(points, min(settings.normal_neighbours, len(points)),
+                                   scale=settings.normal_scale or max(spacing, 0.005 * diagonal))
     lap("normals")
 
     resolved = {"diagonal": diagonal, "spacing": spacing,
@@ -137,8 +141,11 @@ def reconstruct(cloud: PointCloud, debug_dir: str | os.PathLike | None = None, *
     for segment, (plane, index) in enumerate(zip(planes, members)):
         start = time.perf_counter()
         flat = plane.to_2d(points[index])
+        # outline detail below an eighth of the smallest feature never reaches a polygon
+        kept = _thin_2d(flat, resolved["d_max"] / 8)
+        flat = flat[kept]
         alpha = settings.alpha_factor * mean_spacing(flat)
-        components = alpha_components(flat, alpha, int(resolved["min_points"]))
+        components = alpha_components(flat, alpha, max(3, int(resolved["min_points"] * len(kept) / len(index))))
         boundary_seconds += time.perf_counter() - start
         made = []
         for shape, _ in components:
@@ -158,6 +165,13 @@ def reconstruct(cloud: PointCloud, debug_dir: str | os.PathLike | None = None, *
         lap("debug pictures")
     seconds["total"] = sum(seconds.values())
     return Reconstruction(polygons, labels, planes, seconds, resolved)
+
+
+def _thin_2d(flat: np.ndarray, cell: float) -> np.ndarray:
+    """Indices of one point per grid cell: the outline at alpha scale needs no more."""
+    key = np.floor((flat - flat.min(axis=0)) / cell).astype(np.int64)
+    _, first = np.unique(key[:, 0] * (key[:, 1].max() + 1) + key[:, 1], return_index=True)
+    return np.sort(first)
 
 
 def _outward(normal: np.ndarray, offset: float, point_normals: np.ndarray) -> tuple[np.ndarray, float]:

@@ -27,6 +27,7 @@ LOCAL_NEIGHBOURS = 24
 SUBSET_SIZE = 20_000
 BATCH = 64
 POOL_LIMIT = 600
+MAX_FAILURES = 200   # extractions that came out too small before giving up
 
 
 @dataclass(frozen=True)
@@ -57,13 +58,18 @@ def segment_planes(points: np.ndarray, normals: np.ndarray, settings: RansacSett
     segment = 0
     failures = 0
     planes: list[tuple[np.ndarray, float]] = []
-    while remaining.sum() >= settings.min_points and failures < 50:
-        alive = np.flatnonzero(remaining)
-        subset = alive if len(alive) <= SUBSET_SIZE else rng.choice(alive, SUBSET_SIZE, replace=False)
-        scale = len(alive) / len(subset)
-        scores = _score(pool, points[subset], normals[subset], settings) * scale
-        keep = np.argsort(-scores)[:POOL_LIMIT]
-        pool, scores = pool[keep], scores[keep]
+    rescore = True
+    while remaining.sum() >= settings.min_points and failures < MAX_FAILURES:
+        if rescore:
+            alive = np.flatnonzero(remaining)
+            subset = alive if len(alive) <= SUBSET_SIZE else rng.choice(alive, SUBSET_SIZE, replace=False)
+            scale = len(alive) / len(subset)
+            scores = _score(pool, points[subset], normals[subset], settings) * scale
+            keep = np.argsort(-scores)[:POOL_LIMIT]
+            pool, scores = pool[keep], scores[keep]
+            # candidates pruned from the pool no longer count as drawn
+            drawn = min(drawn, len(pool))
+            rescore = False
         # draw until the best candidate is unlikely to be beaten by an undrawn one
         while True:
             best = float(scores.max()) if len(scores) else 0.0
@@ -80,7 +86,7 @@ def segment_planes(points: np.ndarray, normals: np.ndarray, settings: RansacSett
             break
         index = int(np.argmax(scores))
         members = _extract(pool[index], points, normals, alive, settings)
-        pool = np.delete(pool, index, axis=0)
+        pool, scores = np.delete(pool, index, axis=0), np.delete(scores, index)
         if len(members) >= settings.min_points:
             members, normal, offset = _robust_members(members, points, normals, alive, settings, rng)
         if len(members) < settings.min_points:
@@ -90,6 +96,7 @@ def segment_planes(points: np.ndarray, normals: np.ndarray, settings: RansacSett
         remaining[members] = False
         planes.append((normal, offset))
         segment += 1
+        rescore = True
     return labels, planes
 
 
