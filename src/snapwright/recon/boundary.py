@@ -31,7 +31,7 @@ def alpha_components(flat: np.ndarray, alpha: float, min_points: int) -> list[tu
     simplices = triangulation.simplices
     a, b, c = (flat[simplices[:, k]] for k in range(3))
     ab, bc, ca = np.linalg.norm(b - a, axis=1), np.linalg.norm(c - b, axis=1), np.linalg.norm(a - c, axis=1)
-    area = 0.5 * np.abs(np.cross(b - a, c - a))
+    area = 0.5 * np.abs((b - a)[:, 0] * (c - a)[:, 1] - (b - a)[:, 1] * (c - a)[:, 0])
     with np.errstate(divide="ignore", invalid="ignore"):
         radius = ab * bc * ca / (4 * area)
     kept = np.flatnonzero(np.isfinite(radius) & (radius <= alpha))

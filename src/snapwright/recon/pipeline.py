@@ -16,6 +16,7 @@ from snapwright.inspect import mean_spacing
 from snapwright.io.pointcloud import PointCloud
 from snapwright.model import PlanarPolygon, Plane
 from snapwright.recon.boundary import alpha_components
+from snapwright.recon.edges import refine_edges
 from snapwright.recon.normals import estimate_normals
 from snapwright.recon.ransac import RansacSettings, segment_planes
 from snapwright.recon.straighten import StraightenSettings, straighten_ring
@@ -148,8 +149,9 @@ def reconstruct(cloud: PointCloud, debug_dir: str | os.PathLike | None = None, *
         components = alpha_components(flat, alpha, max(3, int(resolved["min_points"] * len(kept) / len(index))))
         boundary_seconds += time.perf_counter() - start
         made = []
+        raw = plane.to_2d(points[index])
         for shape, _ in components:
-            polygon = _straightened(orient(shape, 1.0), plane, segment, straighten)
+            polygon = _straightened(orient(shape, 1.0), plane, segment, straighten, raw)
             if polygon is not None:
                 made.append(polygon)
         polygons += made
@@ -192,10 +194,14 @@ def _debug_folder(debug_dir) -> Path | None:
     return folder
 
 
-def _straightened(shape, plane: Plane, segment: int, settings: StraightenSettings) -> PlanarPolygon | None:
+def _straightened(shape, plane: Plane, segment: int, settings: StraightenSettings,
+                  raw: np.ndarray) -> PlanarPolygon | None:
     exterior = straighten_ring(np.asarray(shape.exterior.coords), settings)
     if exterior is None:
         return None
+    refined = refine_edges(exterior, raw, settings.d_max)
+    if shapely.Polygon(refined).is_valid:
+        exterior = refined
     outline = shapely.Polygon(exterior)
     holes, taken = [], []
     for interior in shape.interiors:

@@ -170,7 +170,7 @@ def _robust_members(members, points, normals, alive, settings, rng):
     own = np.column_stack([points[members] @ u, points[members] @ v])
     near = np.column_stack([points[wide] @ u, points[wide] @ v])
     lo, hi = own.min(axis=0) - settings.cluster_epsilon, own.max(axis=0) + settings.cluster_epsilon
-    wide = wide[np.all((near >= lo) & (near <= hi), axis=1)]
+    wide = np.union1d(wide[np.all((near >= lo) & (near <= hi), axis=1)], members)
     normal, offset, inliers = lmeds_plane(points[wide], rng)
     return wide[inliers], normal, offset
 

@@ -12,8 +12,10 @@
 4. Corners: vertices whose normal is nearly parallel to both ring neighbours'
    are edge vertices; runs of them give least-squares lines, successive lines
    meet at corners.  Isolated vertices (no neighbour) take no part.  Where fewer
-   than three runs exist (small or sparse components), the smoothed ring is
-   simplified instead (Douglas-Peucker, tolerance d_max / 3).
+   than three runs exist (small or sparse components) or the lines leave part of
+   the smoothed outline more than d_max away, the corners come from a
+   Douglas-Peucker simplification (tolerance d_max / 3) whose edges are refitted
+   by least squares instead.
 
 Rings run with the region on their left (exterior counter-clockwise, holes
 clockwise), so normals point out of the region.
@@ -30,6 +32,7 @@ import shapely
 import shapely.geometry.polygon
 
 MAX_WINDOW = 40
+DEPARTURE = 0.5    # largest distance of the outline from the corner polygon, in d_max
 RUN_EXTENT = 1.0   # shortest run of edge vertices that makes an edge line, in d_max
 
 
@@ -56,10 +59,42 @@ def straighten_ring(ring: np.ndarray, settings: StraightenSettings) -> np.ndarra
     isolated = np.ones(len(ring), dtype=bool)
     isolated[pairs.ravel()] = False
     corners = detect_corners(moved, normals, isolated, settings)
-    if corners is None or len(corners) < 3:
-        # too few straight runs (a small or sparse component): the smoothed ring, simplified
-        return _clean(moved, settings.d_max)
-    return _clean(corners, settings.d_max)
+    if corners is None or len(corners) < 3 or _departure(corners, moved) > DEPARTURE * settings.d_max:
+        # too few straight runs, or runs that miss part of the outline (a ragged stretch
+        # without edge vertices): corners from a simplification of the smoothed ring
+        corners = simplified_corners(moved, settings.d_max)
+    return None if corners is None else _clean(corners, settings.d_max)
+
+
+def _departure(corners: np.ndarray, ring: np.ndarray) -> float:
+    """How far the smoothed ring strays from the polygon through ``corners`` (one-sided Hausdorff)."""
+    outline = shapely.LinearRing(corners)
+    return float(max(outline.distance(shapely.Point(p)) for p in ring[:: max(1, len(ring) // 400)]))
+
+
+def simplified_corners(ring: np.ndarray, d_max: float) -> np.ndarray | None:
+    """Douglas-Peucker corners of the ring, each edge then refitted by least squares to its vertices."""
+    simple = np.asarray(shapely.LinearRing(ring).simplify(d_max / 3).coords)[:-1]
+    if len(simple) < 3:
+        return None
+    index = np.sort(np.unique(np.argmin(np.linalg.norm(ring[:, None] - simple[None], axis=2), axis=0)))
+    lines = []
+    for a, b in zip(index, np.roll(index, -1)):
+        span = np.arange(a, b if b > a else b + len(ring)) % len(ring)
+        cut = len(span) // 10                   # the ends belong to the rounded corners
+        inner = span[cut: len(span) - cut] if len(span) - 2 * cut >= 2 else np.r_[span, (span[-1] + 1) % len(ring)]
+        lines.append(_fit_line(ring[inner]))
+    corners = []
+    for k, ((ca, da, _, last_a, _), (cb, db, first_b, _, _)) in enumerate(zip(lines, lines[1:] + lines[:1])):
+        fallback = ring[index[(k + 1) % len(index)]]
+        cross = da[0] * db[1] - da[1] * db[0]
+        if abs(cross) < 1e-6:
+            corners.append(fallback)
+            continue
+        s = ((cb - ca)[0] * db[1] - (cb - ca)[1] * db[0]) / cross
+        corner = ca + s * da
+        corners.append(corner if np.linalg.norm(corner - fallback) <= d_max else fallback)
+    return np.array(corners)
 
 
 def _clean(corners: np.ndarray, d_max: float) -> np.ndarray | None:
