@@ -22,6 +22,7 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) bench/bench_read_laz.py
+	$(PY) bench/bench_reconstruct.py
 
 clean:
 	rm -rf $(VENV) demo-output bench/out
