@@ -161,18 +161,15 @@ def _robust_members(members, points, normals, alive, settings, rng):
 
     RANSAC's best plane can sit between a facade and panes set back by about the
     noise level, holding parts of both; LMedS over all points within three bands of
-    it, across the shape's footprint, finds the dominant layer, whose band then
+    it (their largest connected part) finds the dominant layer, whose band then
     decides the members.
     """
     normal, offset = fit_plane(points[members])
     wide = _inliers(np.r_[normal, offset], points, normals, alive, settings, 3 * settings.epsilon)
-    u, v = plane_frame(normal)
-    own = np.column_stack([points[members] @ u, points[members] @ v])
-    near = np.column_stack([points[wide] @ u, points[wide] @ v])
-    lo, hi = own.min(axis=0) - settings.cluster_epsilon, own.max(axis=0) + settings.cluster_epsilon
-    wide = np.union1d(wide[np.all((near >= lo) & (near <= hi), axis=1)], members)
+    wide = _largest_component(points[wide], normal, settings.cluster_epsilon, wide)
     normal, offset, inliers = lmeds_plane(points[wide], rng)
-    return wide[inliers], normal, offset
+    members = wide[inliers]
+    return _largest_component(points[members], normal, settings.cluster_epsilon, members), normal, offset
 
 
 def _largest_component(points, normal, cell, members) -> np.ndarray:
