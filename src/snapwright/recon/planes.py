@@ -45,6 +45,9 @@ def lmeds_plane(points: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarra
     normals = np.cross(triples[:, 1] - triples[:, 0], triples[:, 2] - triples[:, 0])
     length = np.linalg.norm(normals, axis=1)
     valid = length > 0
+    if not valid.any():       # every triple degenerate (collinear points): plain least squares
+        normal, offset = fit_plane(points)
+        return normal, offset, np.ones(len(points), dtype=bool)
     normals, triples = normals[valid] / length[valid, None], triples[valid]
     offsets = np.einsum("ij,ij->i", normals, triples[:, 0])
     medians = np.median((probe @ normals.T - offsets) ** 2, axis=0)

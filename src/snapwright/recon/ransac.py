@@ -167,6 +167,8 @@ def _robust_members(members, points, normals, alive, settings, rng):
     normal, offset = fit_plane(points[members])
     wide = _inliers(np.r_[normal, offset], points, normals, alive, settings, 3 * settings.epsilon)
     wide = _largest_component(points[wide], normal, settings.cluster_epsilon, wide)
+    if len(wide) < settings.min_points:
+        return members, normal, offset
     normal, offset, inliers = lmeds_plane(points[wide], rng)
     members = wide[inliers]
     return _largest_component(points[members], normal, settings.cluster_epsilon, members), normal, offset
