@@ -30,7 +30,8 @@ class Region:
 
     def corners_3d(self) -> np.ndarray:
         rings = [g.exterior for g in getattr(self.shape, "geoms", [self.shape])]
-        flat = np.concatenate([np.asarray(r.simplify(1e-6).coords)[:-1] for r in rings])
+        # 1 mm: drops the vertices that T-junction removal put on straight edges
+        flat = np.concatenate([np.asarray(r.simplify(1e-3).coords)[:-1] for r in rings])
         return self.plane.to_3d(flat)
 
 

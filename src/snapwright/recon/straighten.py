@@ -33,6 +33,7 @@ import shapely.geometry.polygon
 
 MAX_WINDOW = 40
 DEPARTURE = 0.5    # largest distance of the outline from the corner polygon, in d_max
+MERGE_SPREAD = 2.5  # runs merge when one line fits them within this factor of their own spread
 RUN_EXTENT = 1.0   # shortest run of edge vertices that makes an edge line, in d_max
 
 
@@ -283,6 +284,13 @@ def _fit_line(points: np.ndarray):
     return centre, direction, project(points[0]), project(points[-1]), points
 
 
+def _spread(line) -> float:
+    """RMS distance of a run's vertices from its line."""
+    centre, direction, _, _, points = line
+    across = np.array([-direction[1], direction[0]])
+    return float(np.sqrt(np.mean(((points - centre) @ across) ** 2)))
+
+
 def _merge_collinear(lines, settings):
     """Join successive runs that lie on one line (a run broken by noise); drop the point lists."""
     parallel = np.cos(np.radians(settings.edge_degrees))
@@ -292,10 +300,9 @@ def _merge_collinear(lines, settings):
         changed = False
         for i in range(len(merged)):
             a, b = merged[i], merged[(i + 1) % len(merged)]
-            across = np.array([-a[1][1], a[1][0]])
-            offset = np.median(np.abs((b[4] - a[0]) @ across))
-            if a[1] @ b[1] >= parallel and offset < settings.d_max / 2:
-                joined = _fit_line(np.vstack([a[4], b[4]]))
+            joined = _fit_line(np.vstack([a[4], b[4]]))
+            # one line only if it fits both runs about as well as each run's own line
+            if a[1] @ b[1] >= parallel and _spread(joined) <= MERGE_SPREAD * max(_spread(a), _spread(b), 1e-9):
                 j = (i + 1) % len(merged)
                 merged[i] = joined
                 del merged[j]
