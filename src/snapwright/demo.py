@@ -1,13 +1,18 @@
-"""``make demo`` until the editor exists: the command-line pipeline on a bundled synthetic scan."""
+"""``make demo`` until the editor exists: the command-line pipeline on a bundled synthetic scan.
+
+Scan -> truth -> phase-1 reconstruction (polygon soup, report, debug pictures) -> evaluation.
+"""
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
 
-from snapwright.evaluate import evaluate_against_points
+from snapwright.evaluate import evaluate_against_points, evaluate_against_reference
 from snapwright.inspect import describe, format_summary
 from snapwright.io import write_cloud, write_mesh
+from snapwright.model import soup_to_mesh
+from snapwright.recon import reconstruct
 from snapwright.synth import ScanSettings, make_building, simulate_scan
 
 DEMO_BUILDING = "dormer"
@@ -20,16 +25,27 @@ def run_demo(folder: Path) -> dict[str, Path]:
     folder.mkdir(parents=True, exist_ok=True)
     truth = make_building(DEMO_BUILDING, DEMO_SEED)
     cloud = simulate_scan(truth, DEMO_SCAN)
-    paths = {"cloud": folder / "scan.ply", "truth": folder / "truth.obj", "report": folder / "scan_report.json"}
+    paths = {"cloud": folder / "scan.ply", "truth": folder / "truth.obj", "soup": folder / "soup.obj",
+             "report": folder / "report.json", "pictures": folder / "debug"}
     write_cloud(cloud, paths["cloud"])
     write_mesh(truth, paths["truth"])
     print(format_summary(str(paths["cloud"]), describe(cloud)))
     print(format_summary(str(paths["truth"]), describe(truth)))
-    report = evaluate_against_points(truth, cloud)
-    paths["report"].write_text(json.dumps(report, indent=2))
-    print(f"scan vs truth: mean distance {report['points_to_model']['mean']:.5f} x diagonal "
+    scan_fit = evaluate_against_points(truth, cloud)
+    print(f"scan vs truth: mean distance {scan_fit['points_to_model']['mean']:.5f} x diagonal "
           f"({DEMO_SCAN.noise} noise, {DEMO_SCAN.outliers:.1%} outliers)")
+    result = reconstruct(cloud, debug_dir=paths["pictures"])
+    soup = soup_to_mesh(result.polygons)
+    write_mesh(soup, paths["soup"])
+    report = result.report()
+    report["soup_vs_truth"] = evaluate_against_reference(soup, truth, samples=50_000)
+    report["scan_vs_truth"] = scan_fit
+    paths["report"].write_text(json.dumps(report, indent=2))
+    accuracy = report["soup_vs_truth"]["model_to_reference"]
+    print(f"reconstruction: {report['polygons']} polygons from {report['segments']} segments in "
+          f"{report['seconds']['total']:.1f} s; soup to truth mean {accuracy['mean']:.5f}, "
+          f"max {accuracy['max']:.4f} x diagonal (unsnapped: snapping is the next step)")
     print("results:")
     for name, path in paths.items():
-        print(f"  {name:7s} {path.resolve()}")
+        print(f"  {name:8s} {path.resolve()}")
     return paths
