@@ -169,6 +169,12 @@ def _robust_members(members, points, normals, alive, settings, rng):
     wide = _largest_component(points[wide], normal, settings.cluster_epsilon, wide)
     if len(wide) < settings.min_points:
         return members, normal, offset
+    normal, offset, _ = lmeds_plane(points[wide], rng)
+    # the wide band was chosen with the candidate's normal; a neighbouring face whose points
+    # passed that test (the candidate leaned towards it) must not stay with the robust plane
+    wide = wide[np.abs(normals[wide] @ normal) >= settings.normal_threshold]
+    if len(wide) < settings.min_points:
+        return wide, normal, offset
     normal, offset, inliers = lmeds_plane(points[wide], rng)
     members = wide[inliers]
     return _largest_component(points[members], normal, settings.cluster_epsilon, members), normal, offset
