@@ -29,10 +29,29 @@ class Region:
     faces: list[int]
 
     def corners_3d(self) -> np.ndarray:
-        rings = [g.exterior for g in getattr(self.shape, "geoms", [self.shape])]
-        # 1 mm: drops the vertices that T-junction removal put on straight edges
-        flat = np.concatenate([np.asarray(r.simplify(1e-3).coords)[:-1] for r in rings])
-        return self.plane.to_3d(flat)
+        rings = [np.asarray(g.exterior.coords)[:-1] for g in getattr(self.shape, "geoms", [self.shape])]
+        return self.plane.to_3d(np.concatenate([_corners(ring) for ring in rings]))
+
+
+def _corners(ring: np.ndarray, tolerance: float = 1e-3) -> np.ndarray:
+    """The ring without vertices lying on the line through their neighbours (within ``tolerance``).
+
+    T-junction removal and hole splitting put such vertices on straight truth edges;
+    they are not corners a reconstruction should reproduce.
+    """
+    ring = list(ring)
+    changed = True
+    while changed and len(ring) > 3:
+        changed = False
+        for i in range(len(ring)):
+            a, b, c = np.asarray(ring[i - 1]), np.asarray(ring[i]), np.asarray(ring[(i + 1) % len(ring)])
+            base = c - a
+            length = np.linalg.norm(base)
+            if length == 0 or abs(base[0] * (b - a)[1] - base[1] * (b - a)[0]) / length < tolerance:
+                del ring[i]
+                changed = True
+                break
+    return np.array(ring)
 
 
 @dataclass
