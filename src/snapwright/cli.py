@@ -17,7 +17,7 @@ EXIT_BAD_INPUT = 2
 
 
 def _info(args: argparse.Namespace) -> None:
-    from snapwright.inspect import describe, format_summary
+    from snapwright.summary import describe, format_summary
     from snapwright.io import read_any
 
     summary = describe(read_any(args.file, progress=True))

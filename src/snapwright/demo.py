@@ -9,7 +9,7 @@ import json
 from pathlib import Path
 
 from snapwright.evaluate import evaluate_against_points, evaluate_against_reference
-from snapwright.inspect import describe, format_summary
+from snapwright.summary import describe, format_summary
 from snapwright.io import write_cloud, write_mesh
 from snapwright.model import soup_to_mesh
 from snapwright.recon import reconstruct

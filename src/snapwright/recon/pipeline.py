@@ -12,7 +12,7 @@ import shapely
 from shapely.geometry.polygon import orient
 
 from snapwright.errors import SnapwrightError
-from snapwright.inspect import mean_spacing
+from snapwright.summary import mean_spacing
 from snapwright.io.pointcloud import PointCloud
 from snapwright.model import PlanarPolygon, Plane
 from snapwright.recon.boundary import alpha_components
