@@ -40,7 +40,7 @@ def draw_segments(cloud: PointCloud, segments: np.ndarray, path: Path, seed: int
 
 
 def draw_polygons(segment: int, flat: np.ndarray, boundaries: list, polygons: list, path: Path) -> None:
-    """flat: (n, 2) inliers in the plane; boundaries: shapely polygons; polygons: (k, 2) exteriors."""
+    """flat: (n, 2) inliers in the plane; boundaries: shapely polygons; polygons: (k, 2) rings (outlines, holes)."""
     figure, ax = plt.subplots(figsize=(8, 8))
     ax.scatter(flat[:, 0], flat[:, 1], s=0.6, c="#9aa4b1", linewidths=0, label="inliers")
     rings = [ring for shape in boundaries for ring in (shape.exterior, *shape.interiors)]
@@ -52,7 +52,7 @@ def draw_polygons(segment: int, flat: np.ndarray, boundaries: list, polygons: li
         ax.plot(xy[:, 0], xy[:, 1], color="#1f4e9c", lw=2, marker="o", ms=4,
                 label="straightened polygon" if i == 0 else None)
     ax.set_aspect("equal")
-    ax.set_title(f"segment {segment}: {len(flat):,} inliers, {len(polygons)} polygon(s)")
+    ax.set_title(f"segment {segment}: {len(flat):,} inlier samples, {len(polygons)} polygon ring(s)")
     ax.legend(loc="upper right", fontsize=8)
     figure.savefig(path, dpi=100, bbox_inches="tight")
     plt.close(figure)

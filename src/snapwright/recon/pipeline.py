@@ -156,13 +156,14 @@ def reconstruct(cloud: PointCloud, debug_dir: str | os.PathLike | None = None, *
                 made.append(polygon)
         polygons += made
         if pictures:
-            drawings.append((segment, flat, [shape for shape, _ in components], [p.exterior for p in made]))
+            drawings.append((segment, flat, [shape for shape, _ in components],
+                             [ring for p in made for ring in (p.exterior, *p.holes)]))
     seconds["boundaries"] = boundary_seconds
     lap("straightening")
     seconds["straightening"] -= boundary_seconds
     if pictures:
-        for segment, flat, boundaries, exteriors in drawings:
-            debug.draw_polygons(segment, flat, boundaries, exteriors, pictures / "polygons" / f"segment_{segment:03d}.png")
+        for segment, flat, boundaries, rings in drawings:
+            debug.draw_polygons(segment, flat, boundaries, rings, pictures / "polygons" / f"segment_{segment:03d}.png")
         debug.draw_segments(cloud, labels, pictures / "segments.png")
         lap("debug pictures")
     seconds["total"] = sum(seconds.values())
