@@ -149,3 +149,12 @@ def test_reconstruct_command_writes_model_report_and_pictures(tmp_path):
     assert len(list((pictures / "polygons").glob("segment_*.png"))) == data["segments"]
     refused = run("reconstruct", str(cloud), "-o", str(model), "--epsilon", "-2")
     assert refused.returncode == 2 and "--epsilon" in refused.stderr and "Traceback" not in refused.stderr
+
+
+@pytest.mark.parametrize("points", [np.random.default_rng(5).random((20, 3)),
+                                    np.column_stack([np.linspace(0, 10, 300), np.zeros(300), np.zeros(300)]),
+                                    np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0.0]])])
+def test_degenerate_clouds_give_no_polygons_and_no_crash(points):
+    result = reconstruct(PointCloud(points))
+    assert result.polygons == []
+    assert result.report()["points"] == len(points)

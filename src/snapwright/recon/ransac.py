@@ -103,7 +103,7 @@ def segment_planes(points: np.ndarray, normals: np.ndarray, settings: RansacSett
 def _draw(rng, points, normals, alive, remaining, tree, settings) -> np.ndarray:
     """A batch of candidate planes, each through a random remaining point and two of its neighbours."""
     seeds = rng.choice(alive, BATCH)
-    _, near = tree.query(points[seeds], k=LOCAL_NEIGHBOURS)
+    _, near = tree.query(points[seeds], k=min(LOCAL_NEIGHBOURS, len(points)))
     usable = remaining[near] & (near != seeds[:, None])
     # two random usable neighbours per seed: the two smallest random keys among usable ones
     keys = np.where(usable, rng.random(near.shape), np.inf)
