@@ -206,8 +206,10 @@ def _straightened(shape, plane: Plane, segment: int, settings: StraightenSetting
     outline = shapely.Polygon(exterior)
     holes, taken = [], []
     for interior in shape.interiors:
-        if shapely.Polygon(interior).area < settings.d_max ** 2:
-            continue   # smaller than the smallest feature
+        box = shapely.Polygon(interior).minimum_rotated_rectangle
+        sides = np.linalg.norm(np.diff(np.asarray(box.exterior.coords)[:3], axis=0), axis=1)
+        if sides.min() < settings.d_max:
+            continue   # narrower than the smallest feature: a sampling gap, not an opening
         hole = straighten_ring(np.asarray(interior.coords)[::-1], settings)
         if hole is None:
             continue

@@ -34,7 +34,7 @@ import shapely.geometry.polygon
 MAX_WINDOW = 40
 DEPARTURE = 0.5    # largest distance of the outline from the corner polygon, in d_max
 MERGE_SPREAD = 2.5  # runs merge when one line fits them within this factor of their own spread
-RUN_EXTENT = 1.0   # shortest run of edge vertices that makes an edge line, in d_max
+RUN_EXTENT = 1.5   # shortest run of edge vertices that makes an edge line, in d_max
 
 
 @dataclass(frozen=True)
@@ -79,6 +79,13 @@ def simplified_corners(ring: np.ndarray, d_max: float) -> np.ndarray | None:
     if len(simple) < 3:
         return None
     index = np.sort(np.unique(np.argmin(np.linalg.norm(ring[:, None] - simple[None], axis=2), axis=0)))
+    # an edge shorter than the smallest feature is a rounded corner: its neighbours meet instead
+    while len(index) > 3:
+        lengths = np.linalg.norm(ring[np.roll(index, -1)] - ring[index], axis=1)
+        shortest = int(np.argmin(lengths))
+        if lengths[shortest] >= d_max:
+            break
+        index = np.delete(index, shortest)
     lines = []
     for a, b in zip(index, np.roll(index, -1)):
         span = np.arange(a, b if b > a else b + len(ring)) % len(ring)
