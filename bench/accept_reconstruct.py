@@ -42,7 +42,7 @@ def main() -> None:
             scan = simulate_scan(truth, ScanSettings(noise=0.005, scanners="all", seed=seed, holes=args.holes,
                                                      outliers=args.outliers))
             result = reconstruct(scan)
-            for face in compare_faces(result.polygons, result.segments, scan, truth):
+            for face in compare_faces(result.soup, result.segments, scan, truth):
                 faces += 1
                 ok = {name: test(face) for name, test in CRITERIA.items()}
                 for name, good in ok.items():

@@ -81,7 +81,7 @@ def test_every_large_face_gets_one_accurate_polygon(kind, seed):
     truth = make_building(kind, seed)
     scan = simulate_scan(truth, ScanSettings(density=300, noise=0.005, scanners="all", seed=seed))
     result = reconstruct(scan)
-    reports = compare_faces(result.polygons, result.segments, scan, truth)
+    reports = compare_faces(result.soup, result.segments, scan, truth)
     assert len(reports) >= 6
     for face in reports:
         assert face.polygons == 1, face
@@ -127,10 +127,11 @@ def test_bad_parameters_are_refused_by_name(cloud):
 def test_every_city3d_building_gives_roof_polygons():
     for path in sorted(CITY3D.glob("*.ply")):
         result = reconstruct(read_cloud(path))
-        roofs = [p for p in result.polygons if p.plane.normal[2] > 0.3]
-        assert roofs, path
-        for polygon in roofs:
-            assert polygon.area > 0 and shapely.Polygon(polygon.exterior).is_valid
+        for polygons in (result.soup, result.polygons):     # phase 1's, and after snapping
+            roofs = [p for p in polygons if p.plane.normal[2] > 0.3]
+            assert roofs, path
+            for polygon in polygons:
+                assert polygon.area > 0 and polygon.shape.is_valid, (path, polygon)
 
 
 def test_reconstruct_command_writes_model_report_and_pictures(tmp_path):

@@ -31,7 +31,7 @@ def _synth(args: argparse.Namespace) -> None:
     settings = ScanSettings(density=args.density, noise=args.noise, holes=args.holes, outliers=args.outliers,
                             scanners=args.scanners, seed=args.seed, normals=not args.no_normals)
     settings.check()
-    truth = make_building(args.type, args.seed)
+    truth = make_building(args.type, args.seed, details=not args.no_details)
     cloud = simulate_scan(truth, settings)
     if len(cloud) == 0:
         raise SnapwrightError("the scan saw no point of the building; raise --density or change --scanners", "synth")
@@ -74,27 +74,32 @@ def _format_evaluation(result: dict) -> str:
 
 def _reconstruct(args: argparse.Namespace) -> None:
     from snapwright.io import MESH_EXTENSIONS, read_cloud, write_mesh
-    from snapwright.model import soup_to_mesh
     from snapwright.recon import ReconstructParams, reconstruct
 
     if Path(args.output).suffix.lower() not in MESH_EXTENSIONS:
         raise SnapwrightError(f"the model must be one of {' '.join(MESH_EXTENSIONS)}", args.output)
     params = {name: getattr(args, name) for name in ReconstructParams.HELP if getattr(args, name) is not None}
     cloud = read_cloud(args.input, voxel=args.voxel, progress=True)
-    result = reconstruct(cloud, debug_dir=args.debug_dir, **params)
+    result = reconstruct(cloud, debug_dir=args.debug_dir, snap=not args.no_snap, open_ground=args.open_ground,
+                         **params)
     if not result.polygons:
         raise SnapwrightError("no planar polygon was found; check the scale parameters with --debug-dir", args.input)
-    write_mesh(soup_to_mesh(result.polygons), args.output)
+    write_mesh(result.mesh, args.output)
     report = result.report()
-    report["snapped"] = False
     if args.report:
         try:
             Path(args.report).write_text(json.dumps(report, indent=2))
         except OSError as exc:
             raise SnapwrightError(f"cannot write ({exc.strerror})", args.report) from None
-    print(f"{args.output}: {report['polygons']} polygons, {report['vertices']} vertices from "
-          f"{report['segments']} segments of {report['points']:,} points "
-          f"({report['unclaimed']:,} unclaimed) in {report['seconds']['total']:.1f} s")
+    closed = ""
+    if report["snapped"]:
+        snapping = report["snapping"]
+        closed = (", watertight" if snapping["watertight"] else
+                  f", not closed: {snapping['boundary_edges']} boundary / {snapping['nonmanifold_edges']} "
+                  "non-manifold edges")
+    print(f"{args.output}: {report['polygons']} polygons ({report['faces']} faces, {report['vertices']} vertices) "
+          f"from {report['segments']} segments of {report['points']:,} points "
+          f"({report['unclaimed']:,} unclaimed){closed} in {report['seconds']['total']:.1f} s")
 
 
 def _demo(args: argparse.Namespace) -> None:
@@ -131,6 +136,8 @@ def build_parser() -> argparse.ArgumentParser:
                             "aerial: airborne from above; all: every surface but the ground (default street)")
     synth.add_argument("--seed", type=int, default=0, help="random seed for dimensions and scan (default 0)")
     synth.add_argument("--no-normals", action="store_true", help="leave normals out of the cloud")
+    synth.add_argument("--no-details", action="store_true",
+                       help="the bare volumes: no windows, doors or other openings")
     synth.set_defaults(run=_synth)
 
     evaluate = commands.add_parser("evaluate", help="Metro-style distances and watertightness of a model",
@@ -143,16 +150,20 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.set_defaults(run=_evaluate)
 
     recon = commands.add_parser(
-        "reconstruct", help="a coarse polygon model of a point cloud (planar segments -> polygons)",
-        description="Phase 1 of automatic reconstruction: normals (PCA, where the cloud has none), "
+        "reconstruct", help="a closed low-polygon model of a point cloud",
+        description="Automatic reconstruction: normals (PCA, where the cloud has none), "
                     "planar segments (efficient RANSAC), robust planes (LMedS + least squares), "
-                    "alpha-shape boundaries and straightened polygons. Every scale parameter defaults "
-                    "to a value relative to the point spacing or the bounding-box diagonal.")
+                    "alpha-shape boundaries and straightened polygons (phase 1), then O-Snap: "
+                    "adjacency search, pruning and optimization close the soup, coplanar neighbours "
+                    "merge, matched vertices are welded and a ground face closes the bottom (phase 2). "
+                    "Every scale parameter defaults to a value relative to the point spacing or the "
+                    "bounding-box diagonal.")
     recon.add_argument("input", help="the point cloud")
     recon.add_argument("-o", "--output", required=True, help="the model to write (.obj or .ply)")
     recon.add_argument("--no-snap", action="store_true",
-                       help="write the polygon soup unsnapped (snapping is not built yet: the soup is "
-                            "always written unsnapped for now)")
+                       help="write the coarse polygon soup, unsnapped and open")
+    recon.add_argument("--open-ground", action="store_true",
+                       help="do not close the unscanned bottom with a ground face")
     recon.add_argument("--report", help="write a JSON report: counts and seconds per stage")
     recon.add_argument("--debug-dir", help="write pictures of each stage into this folder")
     recon.add_argument("--voxel", type=float, help="thin the input to one point per voxel of this size first")

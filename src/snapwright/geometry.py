@@ -148,3 +148,50 @@ def hole_free(region: shapely.Geometry) -> list[Polygon]:
             strip = polygon.intersection(rectangle(a, lo_v - 1, b, hi_v + 1))
             result.extend(p for p in getattr(strip, "geoms", [strip]) if isinstance(p, Polygon) and p.area > 1e-9)
     return result
+
+
+def convex_pieces(flat: np.ndarray, ring_ends: list[int]) -> list[np.ndarray]:
+    """A polygon with holes as convex pieces that use only its own vertices (no new points).
+
+    ``flat`` (k, 2) holds the exterior (counter-clockwise) then each hole; ``ring_ends`` the end
+    index of every ring. Ear clipping, then neighbouring triangles merged while the union stays
+    convex (Hertel-Mehlhorn), so neighbours sharing the polygon's edges see no T-junctions.
+    """
+    triangles = np.asarray(mapbox_earcut.triangulate_float64(
+        np.asarray(flat, dtype=np.float64), np.asarray(ring_ends, dtype=np.uint32)), dtype=np.int64).reshape(-1, 3)
+    pieces = [list(t) for t in triangles]
+    merged = True
+    while merged:
+        merged = False
+        owner = {}
+        for index, piece in enumerate(pieces):
+            for a, b in zip(piece, piece[1:] + piece[:1]):
+                owner[(a, b)] = index
+        for (a, b), first in owner.items():
+            second = owner.get((b, a))
+            if second is None or second == first:
+                continue
+            union = _splice(pieces[first], pieces[second], a, b)
+            if _is_convex(flat[union]):
+                pieces[first] = union
+                pieces.pop(second)
+                merged = True
+                break
+    return [np.asarray(p, dtype=np.int64) for p in pieces]
+
+
+def _splice(first: list[int], second: list[int], a: int, b: int) -> list[int]:
+    """The ring of two counter-clockwise rings sharing edge a -> b (first) / b -> a (second)."""
+    i = first.index(b)
+    first = first[i:] + first[:i]            # starts at b, ends at a
+    j = second.index(a)
+    second = second[j:] + second[:j]         # starts at a, ends at b
+    return first[:-1] + second[:-1]
+
+
+def _is_convex(ring: np.ndarray) -> bool:
+    d1 = np.roll(ring, -1, axis=0) - ring
+    d2 = np.roll(ring, -2, axis=0) - np.roll(ring, -1, axis=0)
+    cross = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
+    scale = np.linalg.norm(d1, axis=1) * np.linalg.norm(d2, axis=1)
+    return bool(np.all(cross >= -1e-12 * scale))

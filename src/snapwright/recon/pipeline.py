@@ -1,4 +1,8 @@
-"""Phase 1 of automatic reconstruction: point cloud -> planar segments -> coarse polygon soup."""
+"""Automatic reconstruction: point cloud -> planar segments -> coarse polygon soup -> snapped, closed model.
+
+Phase 1 (this module and its neighbours in ``recon``) makes the soup; phase 2 (:mod:`snapwright.snap`)
+closes it.
+"""
 
 from __future__ import annotations
 
@@ -14,12 +18,14 @@ from shapely.geometry.polygon import orient
 from snapwright.errors import SnapwrightError
 from snapwright.summary import mean_spacing
 from snapwright.io.pointcloud import PointCloud
-from snapwright.model import PlanarPolygon, Plane
+from snapwright.io.mesh import PolygonMesh
+from snapwright.model import PlanarPolygon, Plane, soup_to_mesh
 from snapwright.recon.boundary import alpha_components
 from snapwright.recon.edges import refine_edges
 from snapwright.recon.normals import estimate_normals
 from snapwright.recon.ransac import RansacSettings, segment_planes
 from snapwright.recon.straighten import StraightenSettings, straighten_ring
+from snapwright.snap import SnapSettings, Weights, snap_polygons
 
 
 @dataclass(frozen=True)
@@ -41,6 +47,14 @@ class ReconstructParams:
     lam: float = 0.1
     mu: float = 0.1
     seed: int = 0
+    r_max: float | None = None              # snapping: largest gap closed; default 0.04 D
+    lambda_snap: float = 1.0
+    lambda_ref: float = 0.5
+    lambda_perp: float = 0.01
+    lambda_cur: float = 0.1
+    ground_z: float | None = None           # height of the ground face; default where the walls' points end
+    snap: bool = True                       # False: stop at the polygon soup
+    open_ground: bool = False               # True: leave the unscanned bottom open
 
     HELP = {
         "normal_neighbours": "neighbours for PCA normals (used when the cloud has none)",
@@ -57,10 +71,16 @@ class ReconstructParams:
         "lam": "straightening: weight keeping normals near their PCA start (lambda)",
         "mu": "straightening: weight keeping vertices near their start (mu)",
         "seed": "random seed (RANSAC, LMedS): the same seed gives the same result",
+        "r_max": "snapping: the largest gap between polygons that is closed (default 0.04 x diagonal)",
+        "lambda_snap": "snapping: weight of matched elements' distances",
+        "lambda_ref": "snapping: weight keeping polygons on their fitted planes",
+        "lambda_perp": "snapping: weight pulling near-right angles (within 20 degrees) to 90 degrees",
+        "lambda_cur": "snapping: weight keeping each step small",
+        "ground_z": "height of the ground face that closes the bottom (default: where the walls' points end)",
     }
 
     def check(self) -> None:
-        for name in ("normal_scale", "epsilon", "cluster_epsilon", "d_max"):
+        for name in ("normal_scale", "epsilon", "cluster_epsilon", "d_max", "r_max"):
             value = getattr(self, name)
             if value is not None and not (np.isfinite(value) and value > 0):
                 raise SnapwrightError(f"must be a positive length, got {value}", f"--{name.replace('_', '-')}")
@@ -69,6 +89,9 @@ class ReconstructParams:
                   "alpha_factor": 0.5 <= self.alpha_factor <= 100,
                   "sigma_degrees": 0 < self.sigma_degrees <= 180,
                   "lam": self.lam > 0, "mu": self.mu > 0,
+                  "lambda_snap": 0 < self.lambda_snap < 1e6, "lambda_ref": 0 <= self.lambda_ref < 1e6,
+                  "lambda_perp": 0 <= self.lambda_perp < 1e6, "lambda_cur": 0 < self.lambda_cur < 1e6,
+                  "ground_z": self.ground_z is None or bool(np.isfinite(self.ground_z)),
                   "min_points": self.min_points is None or self.min_points >= 3}
         for name, ok in checks.items():
             if not ok:
@@ -77,17 +100,23 @@ class ReconstructParams:
 
 @dataclass
 class Reconstruction:
-    polygons: list[PlanarPolygon]
+    """The model (``mesh``, snapped and closed unless snapping was off) and how it was made."""
+
+    polygons: list[PlanarPolygon]             # the model's polygons (the soup when not snapped)
+    soup: list[PlanarPolygon]                 # phase 1's coarse polygons
+    mesh: PolygonMesh                         # what is written: welded and closed when snapped
     segments: np.ndarray                      # (N,) segment per point, -1 unclaimed
     planes: list[Plane]                       # one per segment
     seconds: dict[str, float] = field(default_factory=dict)
     resolved: dict[str, float] = field(default_factory=dict)   # the parameter values used
+    snapping: dict | None = None              # the snapping report; None when not snapped
 
     def report(self) -> dict:
         return {"points": int(len(self.segments)), "segments": len(self.planes),
-                "unclaimed": int(np.sum(self.segments < 0)), "polygons": len(self.polygons),
-                "vertices": int(sum(len(p.exterior) + sum(len(h) for h in p.holes) for p in self.polygons)),
-                "seconds": self.seconds, "parameters": self.resolved}
+                "unclaimed": int(np.sum(self.segments < 0)), "soup_polygons": len(self.soup),
+                "polygons": len(self.polygons), "faces": len(self.mesh.faces),
+                "vertices": int(len(self.mesh.vertices)), "snapped": self.snapping is not None,
+                "snapping": self.snapping, "seconds": self.seconds, "parameters": self.resolved}
 
 
 def reconstruct(cloud: PointCloud, debug_dir: str | os.PathLike | None = None, **params) -> Reconstruction:
@@ -166,8 +195,35 @@ def reconstruct(cloud: PointCloud, debug_dir: str | os.PathLike | None = None, *
             debug.draw_polygons(segment, flat, boundaries, rings, pictures / "polygons" / f"segment_{segment:03d}.png")
         debug.draw_segments(cloud, labels, pictures / "segments.png")
         lap("debug pictures")
+    model, mesh, snapping = polygons, soup_to_mesh(polygons), None
+    if settings.snap and polygons:
+        resolved["r_max"] = settings.r_max or 0.04 * diagonal
+        snapped = snap_polygons(
+            polygons, SnapSettings(resolved["r_max"], diagonal / LENGTH_UNITS_PER_DIAGONAL,
+                                   Weights(settings.lambda_snap, settings.lambda_ref, settings.lambda_perp,
+                                           settings.lambda_cur)),
+            open_ground=settings.open_ground, ground_z=settings.ground_z, points=points,
+            point_segments=labels, noise=_noise(points, labels, planes))
+        model, mesh, snapping = snapped.polygons, snapped.mesh, snapped.report
+        lap("snapping")
     seconds["total"] = sum(seconds.values())
-    return Reconstruction(polygons, labels, planes, seconds, resolved)
+    return Reconstruction(model, polygons, mesh, labels, planes, seconds, resolved, snapping)
+
+
+# The energy's distances are measured in this fraction of the diagonal, so that its balance with
+# the dimensionless orthogonality terms does not depend on the cloud's unit; 30 makes the unit
+# about a metre for a typical house, the scale the thesis's weights were chosen at.
+LENGTH_UNITS_PER_DIAGONAL = 30
+
+
+def _noise(points: np.ndarray, labels: np.ndarray, planes: list[Plane]) -> float:
+    """Robust scale (1.4826 x median absolute distance) of the claimed points off their planes."""
+    claimed = np.flatnonzero(labels >= 0)
+    if not len(claimed):
+        return 0.0
+    normals = np.array([p.normal for p in planes])[labels[claimed]]
+    offsets = np.array([p.offset for p in planes])[labels[claimed]]
+    return float(1.4826 * np.median(np.abs(np.einsum("ij,ij->i", points[claimed], normals) - offsets)))
 
 
 def _thin_2d(flat: np.ndarray, cell: float) -> np.ndarray:

@@ -27,14 +27,17 @@ def _pitch_rise(rng: np.random.Generator, low: float = 30, high: float = 45) -> 
 class _Builder:
     """Collects parts and openings, then makes the closed model."""
 
-    def __init__(self, rng: np.random.Generator):
+    def __init__(self, rng: np.random.Generator, details: bool = True):
         self.rng = rng
+        self.details = details   # windows, doors and other openings; off: the bare volumes
         self.parts: list[ConvexPart] = []
         self.openings: list[Opening] = []
         self.rings: list[tuple[np.ndarray, str]] = []
 
     def build(self, floors: int, window_depth: float, door: bool = True) -> PolygonMesh:
         pieces = union_pieces(self.parts)
+        if not self.details:
+            return surface_mesh(pieces, self.rings)
         for opening in self.openings:
             self._cut(pieces, opening, margin=0.05)
         if door:
@@ -82,52 +85,52 @@ class _Builder:
                     self._cut(pieces, Opening(centre, piece.normal, width, height, depth, "window"), margin=0.35)
 
 
-def gable(rng: np.random.Generator) -> PolygonMesh:
+def gable(rng: np.random.Generator, details: bool = True) -> PolygonMesh:
     """A detached house with a symmetric gable roof."""
     length, depth, floors = rng.uniform(9, 16), rng.uniform(7, 10), int(rng.integers(1, 3))
     eave = floors * FLOOR
-    b = _Builder(rng)
+    b = _Builder(rng, details)
     b.parts.append(gabled(0, length, 0, depth, 0, eave, eave + depth / 2 * _pitch_rise(rng), "house"))
     return b.build(floors, 0.1)
 
 
-def hip(rng: np.random.Generator) -> PolygonMesh:
+def hip(rng: np.random.Generator, details: bool = True) -> PolygonMesh:
     """A house with a hipped roof (four roof faces)."""
     length, depth, floors = rng.uniform(10, 16), rng.uniform(7, 10), int(rng.integers(1, 3))
     eave = floors * FLOOR
     rise = _pitch_rise(rng, 25, 40)
-    b = _Builder(rng)
+    b = _Builder(rng, details)
     b.parts.append(gabled(0, length, 0, depth, 0, eave, eave + depth / 2 * rise, "house", hip_rise=rise))
     return b.build(floors, 0.1)
 
 
-def setback(rng: np.random.Generator) -> PolygonMesh:
+def setback(rng: np.random.Generator, details: bool = True) -> PolygonMesh:
     """A flat-roofed block with a smaller storey set back on top."""
     length, depth, floors = rng.uniform(14, 24), rng.uniform(10, 14), int(rng.integers(2, 4))
     height = floors * FLOOR
     inset = rng.uniform(2.0, 3.5)
-    b = _Builder(rng)
+    b = _Builder(rng, details)
     b.parts.append(box(0, length, 0, depth, 0, height, "block"))
     b.parts.append(box(inset, length - rng.uniform(1.5, 3.0), inset, depth - rng.uniform(1.0, 2.0),
                        height, height + FLOOR, "setback storey"))
     return b.build(floors, 0.12)
 
 
-def l_shaped(rng: np.random.Generator) -> PolygonMesh:
+def l_shaped(rng: np.random.Generator, details: bool = True) -> PolygonMesh:
     """Two gabled wings at right angles whose roofs intersect in valleys."""
     length, depth = rng.uniform(12, 18), rng.uniform(7, 9)
     wing_width, wing_out = rng.uniform(5.5, depth - 0.5), rng.uniform(4, 8)
     floors = int(rng.integers(1, 3))
     eave, rise = floors * FLOOR, _pitch_rise(rng)
     x0 = length - wing_width - rng.uniform(1.0, 3.0)
-    b = _Builder(rng)
+    b = _Builder(rng, details)
     b.parts.append(gabled(0, length, 0, depth, 0, eave, eave + depth / 2 * rise, "main wing"))
     b.parts.append(gabled(x0, x0 + wing_width, depth / 2, depth + wing_out, 0, eave,
                           eave + wing_width / 2 * rise, "side wing", ridge_along="y"))
     return b.build(floors, 0.1)
 
 
-def mono_pitch(rng: np.random.Generator) -> PolygonMesh:
+def mono_pitch(rng: np.random.Generator, details: bool = True) -> PolygonMesh:
     """A non-rectangular (chamfered, convex) footprint under a single sloped roof."""
     length, depth = rng.uniform(10, 16), rng.uniform(8, 12)
     c1, c2 = rng.uniform(2, 4), rng.uniform(1.5, 3)
@@ -135,29 +138,29 @@ def mono_pitch(rng: np.random.Generator) -> PolygonMesh:
                           [c2, depth], [0, depth - c2]], dtype=np.float64)
     low = rng.uniform(3.5, 5.0)
     rise = np.tan(np.radians(rng.uniform(8, 18)))
-    b = _Builder(rng)
+    b = _Builder(rng, details)
     # the roof rises towards +y: z = low + rise * y
     b.parts.append(prism(footprint, 0, (0, 0, low), (0, -rise, 1), "hall"))
     return b.build(1, 0.1)
 
 
-def tower(rng: np.random.Generator) -> PolygonMesh:
+def tower(rng: np.random.Generator, details: bool = True) -> PolygonMesh:
     """A tall square tower with deeply recessed windows and a pyramid roof."""
     side, floors = rng.uniform(6, 9), int(rng.integers(5, 9))
     height = floors * FLOOR
     rise = _pitch_rise(rng, 35, 55)
-    b = _Builder(rng)
+    b = _Builder(rng, details)
     b.parts.append(gabled(0, side, 0, side, 0, height, height + side / 2 * rise, "tower", hip_rise=rise))
     return b.build(floors, rng.uniform(0.25, 0.4))
 
 
-def balconies(rng: np.random.Generator) -> PolygonMesh:
+def balconies(rng: np.random.Generator, details: bool = True) -> PolygonMesh:
     """An apartment block whose street facade has balconies, parapets on three sides, on the upper floors."""
     bays, floors = int(rng.integers(3, 6)), int(rng.integers(3, 6))
     bay = rng.uniform(4.0, 5.0)
     length, depth = bays * bay, rng.uniform(10, 13)
     slab_depth, slab_width = rng.uniform(1.2, 1.6), rng.uniform(2.4, 3.0)
-    b = _Builder(rng)
+    b = _Builder(rng, details)
     b.parts.append(box(0, length, 0, depth, 0, floors * FLOOR, "block"))
     for storey in range(1, floors):
         level = storey * FLOOR
@@ -176,13 +179,13 @@ def balconies(rng: np.random.Generator) -> PolygonMesh:
     return b.build(floors, 0.1)
 
 
-def dormer(rng: np.random.Generator) -> PolygonMesh:
+def dormer(rng: np.random.Generator, details: bool = True) -> PolygonMesh:
     """A gabled house with a dormer on the street-side roof and a chimney through the back slope."""
     length, depth = rng.uniform(10, 15), rng.uniform(8, 10)
     eave = FLOOR * int(rng.integers(1, 3))
     rise = _pitch_rise(rng, 38, 48)
     ridge = eave + depth / 2 * rise
-    b = _Builder(rng)
+    b = _Builder(rng, details)
     b.parts.append(gabled(0, length, 0, depth, 0, eave, ridge, "house"))
     # dormer: its front wall stands on the front slope, its body runs back into the roof
     width = rng.uniform(2.2, 3.2)
@@ -212,8 +215,11 @@ BUILDING_TYPES: dict[str, Callable[[np.random.Generator], PolygonMesh]] = {
 }
 
 
-def make_building(kind: str, seed: int = 0) -> PolygonMesh:
-    """The ground-truth model of building type ``kind`` with dimensions drawn from ``seed``."""
+def make_building(kind: str, seed: int = 0, details: bool = True) -> PolygonMesh:
+    """The ground-truth model of building type ``kind`` with dimensions drawn from ``seed``.
+
+    ``details=False`` leaves out windows, doors and other openings (same volumes, same seed).
+    """
     if kind not in BUILDING_TYPES:
         raise SnapwrightError(f"unknown building type; choose one of {', '.join(BUILDING_TYPES)}", kind)
-    return BUILDING_TYPES[kind](np.random.default_rng(seed))
+    return BUILDING_TYPES[kind](np.random.default_rng(seed), details)

@@ -1,0 +1,64 @@
+"""O-Snap: pull a polygon soup together into a closed model (thesis section 5.5).
+
+:func:`snap_polygons` runs the whole automatic phase 2: adjacency search, pruning and
+optimization alternating until the soup stops changing, coplanar neighbours merged, matched
+vertices welded, the bottom closed.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from snapwright.geometry import edge_use_counts
+from snapwright.io.mesh import PolygonMesh
+from snapwright.model import PlanarPolygon
+from snapwright.snap.close import close_mesh
+from snapwright.snap.merge import merge_coplanar
+from snapwright.snap.optimize import Weights
+from snapwright.snap.snapping import SnapSettings, SnapState, snap
+from snapwright.snap.soup import Soup
+
+__all__ = ["SnapResult", "SnapSettings", "Weights", "snap_polygons", "snap", "Soup"]
+
+
+@dataclass
+class SnapResult:
+    polygons: list[PlanarPolygon]   # the snapped (and merged) polygons
+    mesh: PolygonMesh               # welded and closed
+    state: SnapState
+    report: dict
+
+
+def snap_polygons(polygons: list[PlanarPolygon], settings: SnapSettings, *, open_ground: bool = False,
+                  ground_z: float | None = None, points: np.ndarray | None = None,
+                  point_segments: np.ndarray | None = None, noise: float = 0.0,
+                  coplanar_tolerance: float | None = None) -> SnapResult:
+    """Snap, merge coplanar neighbours, snap again if anything merged, weld and close."""
+    clock = time.perf_counter()
+    soup = Soup.from_polygons(polygons)
+    state = snap(soup, settings)
+    merged_polygons, merged = merge_coplanar(soup, state.matches, coplanar_tolerance or settings.r_max / 4,
+                                             weld_tolerance=1e-6 * settings.length_unit)
+    first = state.report
+    if merged:
+        soup = Soup.from_polygons(merged_polygons)
+        state = snap(soup, settings)
+        for stage, seconds in first["seconds"].items():
+            state.report["seconds"][stage] += seconds
+        state.report["rounds"] += first["rounds"]
+        state.report["gauss_newton_steps"] += first["gauss_newton_steps"]
+    closing = time.perf_counter()
+    closed = close_mesh(soup, state.matches, open_ground, ground_z, ground_band=settings.r_max,
+                        points=points, point_segments=point_segments, noise=noise)
+    uses = list(edge_use_counts(closed.mesh).values())   # by vertex index: no welding tolerance
+    boundary, nonmanifold = sum(1 for c in uses if c == 1), sum(1 for c in uses if c > 2)
+    report = dict(state.report)
+    report["seconds"]["closing"] = time.perf_counter() - closing
+    report["seconds"]["total"] = time.perf_counter() - clock
+    report.update({"merged_coplanar": merged, "ground_added": closed.ground_added, "ground_z": closed.ground_z,
+                   "faces": len(closed.mesh.faces), "boundary_edges": boundary,
+                   "nonmanifold_edges": nonmanifold, "watertight": boundary == 0 and nonmanifold == 0})
+    return SnapResult(soup.to_polygons(), closed.mesh, state, report)

@@ -1,0 +1,202 @@
+"""From a snapped soup to a welded, closed mesh.
+
+Matched vertices become one vertex; a vertex matched to another polygon's edge is inserted into
+that edge, so the mesh is conforming (no T-junctions) and watertight by its indices, not only by
+its geometry. The unscanned bottom is closed by a ground face on the lowest boundary loop.
+Polygons with holes are written as convex pieces over their own vertices.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import minimize_scalar
+from scipy.stats import norm
+
+from snapwright.geometry import convex_pieces
+from snapwright.io.mesh import PolygonMesh
+from snapwright.snap.search import Matches
+from snapwright.snap.soup import Soup
+
+
+@dataclass
+class ClosedModel:
+    mesh: PolygonMesh
+    ground_added: bool
+    ground_z: float | None
+
+
+def _clusters(vertex_count: int, pairs: np.ndarray) -> np.ndarray:
+    """Union-find over vertex pairs: (V,) representative id, renumbered 0..C-1."""
+    parent = np.arange(vertex_count)
+
+    def root(i: int) -> int:
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    for a, b in pairs.tolist():
+        ra, rb = root(a), root(b)
+        if ra != rb:
+            parent[max(ra, rb)] = min(ra, rb)
+    roots = np.array([root(i) for i in range(vertex_count)], dtype=np.int64)
+    return np.unique(roots, return_inverse=True)[1]
+
+
+def weld_soup(soup: Soup, matches: Matches) -> tuple[np.ndarray, list[list[list[int]]]]:
+    """(W, 3) welded vertices and, per polygon, its rings as welded vertex ids (T-junctions split)."""
+    positions = soup.positions()
+    cluster = _clusters(soup.vertex_count, matches.vv)
+    count = int(cluster.max()) + 1 if len(cluster) else 0
+    welded = np.zeros((count, 3))
+    np.add.at(welded, cluster, positions)
+    welded /= np.maximum(np.bincount(cluster, minlength=count), 1)[:, None]
+
+    inserted: dict[int, list[tuple[float, int]]] = {}
+    for v, e in matches.ve.tolist():
+        a, b = positions[e], positions[soup.succ[e]]
+        t = float(np.dot(positions[v] - a, b - a) / max(np.dot(b - a, b - a), 1e-300))
+        inserted.setdefault(e, []).append((t, int(cluster[v])))
+
+    rings_per_polygon = []
+    for polygon in range(soup.polygon_count):
+        rings = []
+        for ring in soup.rings_of(polygon):
+            ids: list[int] = []
+            for v in ring.tolist():
+                ids.append(int(cluster[v]))
+                ids.extend(c for _, c in sorted(inserted.get(v, [])))
+            rings.append(_without_repeats(ids))
+        rings_per_polygon.append(rings)
+    return welded, rings_per_polygon
+
+
+def _without_repeats(ids: list[int]) -> list[int]:
+    """Drop consecutive repeats (edges collapsed by welding), cyclically."""
+    out = [i for k, i in enumerate(ids) if i != ids[k - 1]] if len(ids) > 1 else list(ids)
+    return out
+
+
+def close_mesh(soup: Soup, matches: Matches, open_ground: bool = False, ground_z: float | None = None,
+               ground_band: float = 0.0, points: np.ndarray | None = None,
+               point_segments: np.ndarray | None = None, noise: float = 0.0) -> ClosedModel:
+    """The snapped soup as one welded mesh, closed at the bottom unless ``open_ground``.
+
+    The ground face is the lowest boundary loop whose vertices lie within ``ground_band`` in
+    height. Its height is ``ground_z`` if given, else where the points of the polygons around it
+    end (:func:`ground_height`, with ``points``, their segments and the ``noise`` level), else the
+    loop's mean height.
+    """
+    vertices, rings_per_polygon = weld_soup(soup, matches)
+    faces, groups, objects = [], [], []
+    for polygon, rings in enumerate(rings_per_polygon):
+        rings = [r for r in rings if len(r) >= 3]
+        if not rings:
+            continue
+        group = soup.labels[polygon] or f"segment_{soup.segments[polygon]}"
+        for face in _faces_of(soup, polygon, vertices, rings):
+            faces.append(face)
+            groups.append(group)
+            objects.append(f"polygon_{polygon}")
+    mesh = PolygonMesh(vertices, faces, groups, objects)
+    if open_ground:
+        return ClosedModel(mesh, False, None)
+    loop = lowest_boundary_loop(mesh, ground_band)
+    if loop is None:
+        return ClosedModel(mesh, False, None)
+    height = float(np.mean(vertices[loop, 2]))
+    if ground_z is not None:
+        height = float(ground_z)
+    elif points is not None and point_segments is not None:
+        around = {int(soup.segments[int(o.split("_")[1])]) for f, o in zip(faces, objects)
+                  if len(set(f.tolist()) & set(loop.tolist())) >= 2}
+        z = points[np.isin(point_segments, list(around - {-1})), 2]
+        height = ground_height(z, height, noise)
+    vertices = vertices.copy()
+    vertices[loop, 2] = height
+    return ClosedModel(PolygonMesh(vertices, faces + [np.asarray(loop[::-1])], groups + ["ground"],
+                                   objects + ["ground"]), True, height)
+
+
+def _faces_of(soup: Soup, polygon: int, vertices: np.ndarray, rings: list[list[int]]) -> list[np.ndarray]:
+    if len(rings) == 1:
+        return [np.asarray(rings[0], dtype=np.int64)]
+    ids = np.concatenate([np.asarray(r) for r in rings])
+    flat = soup.to_frame(polygon, vertices[ids])
+    ends = np.cumsum([len(r) for r in rings]).tolist()
+    return [ids[piece] for piece in convex_pieces(flat, ends)]
+
+
+def boundary_loops(mesh: PolygonMesh) -> list[np.ndarray]:
+    """Closed chains of edges used by one face side only, each in the direction its face uses it."""
+    used: dict[tuple[int, int], int] = {}
+    for face in mesh.faces:
+        for a, b in zip(face.tolist(), np.roll(face, -1).tolist()):
+            used[(a, b)] = used.get((a, b), 0) + 1
+    following: dict[int, list[int]] = {}
+    for (a, b) in used:
+        if (b, a) not in used:
+            following.setdefault(a, []).append(b)
+    loops = []
+    while following:
+        start = next(iter(following))
+        loop = [start]
+        node = start
+        while True:
+            nexts = following.get(node)
+            if not nexts:
+                break
+            nxt = nexts.pop()
+            if not nexts:
+                del following[node]
+            if nxt == start:
+                loops.append(np.asarray(loop, dtype=np.int64))
+                break
+            loop.append(nxt)
+            node = nxt
+    return loops
+
+
+def lowest_boundary_loop(mesh: PolygonMesh, band: float) -> np.ndarray | None:
+    """The boundary loop lowest in height whose vertices span at most ``band`` in height and that
+    encloses an area seen from above."""
+    best, best_z = None, np.inf
+    for loop in boundary_loops(mesh):
+        if len(loop) < 3:
+            continue
+        z = mesh.vertices[loop, 2]
+        if z.max() - z.min() > band:
+            continue
+        xy = mesh.vertices[loop, :2]
+        area = 0.5 * abs(np.dot(xy[:, 0], np.roll(xy[:, 1], -1)) - np.dot(np.roll(xy[:, 0], -1), xy[:, 1]))
+        if area > 0 and z.mean() < best_z:
+            best, best_z = loop, z.mean()
+    return best
+
+
+def ground_height(z: np.ndarray, start: float, noise: float) -> float:
+    """Where the wall points end at the bottom: maximum likelihood under blurred uniform sampling.
+
+    Near the ground, wall points are spread evenly in height above the ground height g and then
+    displaced by Gaussian noise of scale ``noise``, so within a window around the first guess
+    ``start`` their heights have density proportional to Phi((z - g) / noise). The maximum of the
+    likelihood over g uses every point near the edge, not only the lowest few.
+    """
+    sigma = max(noise, 1e-9)
+    lo, hi = start - 4 * sigma, start + 8 * sigma
+    z = z[(z >= lo) & (z <= hi)]
+    if len(z) < 20:
+        return start
+
+    def psi(x):
+        return x * norm.cdf(x) + norm.pdf(x)
+
+    def negative_log_likelihood(g: float) -> float:
+        mass = sigma * (psi((hi - g) / sigma) - psi((lo - g) / sigma))
+        return -(np.sum(norm.logcdf((z - g) / sigma)) - len(z) * np.log(mass))
+
+    best = minimize_scalar(negative_log_likelihood, bounds=(start - 3 * sigma, start + 3 * sigma), method="bounded",
+                           options={"xatol": 1e-4 * sigma})
+    return float(best.x) if best.success else start

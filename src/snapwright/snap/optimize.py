@@ -1,0 +1,236 @@
+"""Snapping optimization (thesis section 5.5.2): Gauss-Newton over rigid polygon motions and 2D vertices.
+
+Unknowns per polygon i: an instantaneous motion (c_i, cbar_i), under which a point x of the
+polygon's frame moves by cbar_i + c_i x x; per vertex: a 2D displacement in its polygon's frame.
+Energy (squared residuals, distances in units of ``length_unit``):
+
+    lambda_snap E_snap    matched vertex-vertex / vertex-edge / vertex-face distances
+  + lambda_ref  E_ref     vertices' distances to their polygon's initial (fitted) plane
+  + lambda_perp (E_perp1 + E_perp2)   normals of adjacent polygons, and successive edges, that are
+                          within 20 degrees of a right angle pushed to exactly 90 degrees
+  + lambda_cur  E_cur     each vertex held near where this iteration started
+
+Each iteration solves the linearized problem with a sparse solver and moves every frame by the
+helical motion of (c, cbar) (Pottmann et al. 2006), so frames stay orthonormal: a polygon is
+planar at every step.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.linalg import spsolve
+
+from snapwright.snap.search import Matches
+from snapwright.snap.soup import Soup
+
+
+@dataclass(frozen=True)
+class Weights:
+    snap: float = 1.0
+    ref: float = 0.5
+    perp: float = 0.01
+    cur: float = 0.1
+    right_angle_window_degrees: float = 20.0
+
+
+class _System:
+    """Rows of the linearized least-squares problem J delta + r."""
+
+    def __init__(self, soup: Soup, positions: np.ndarray) -> None:
+        self.soup = soup
+        self.positions = positions
+        self.vertex_column0 = 6 * soup.polygon_count
+        self.unknowns = self.vertex_column0 + 2 * soup.vertex_count
+        self.rows: list[np.ndarray] = []
+        self.cols: list[np.ndarray] = []
+        self.vals: list[np.ndarray] = []
+        self.residuals: list[np.ndarray] = []
+        self.row_count = 0
+
+    def new_rows(self, residuals: np.ndarray) -> np.ndarray:
+        """Register (B, m) residuals; returns their (B, m) row numbers."""
+        residuals = np.asarray(residuals, dtype=np.float64)
+        rows = self.row_count + np.arange(residuals.size).reshape(residuals.shape)
+        self.row_count += residuals.size
+        self.residuals.append(residuals.ravel())
+        return rows
+
+    def entries(self, rows: np.ndarray, cols: np.ndarray, vals: np.ndarray) -> None:
+        rows, cols, vals = np.broadcast_arrays(rows, cols, vals)
+        self.rows.append(rows.ravel())
+        self.cols.append(cols.ravel())
+        self.vals.append(vals.ravel())
+
+    def point(self, rows: np.ndarray, matrix: np.ndarray, vertices: np.ndarray) -> None:
+        """Add ``matrix`` (B, m, 3) times the Jacobian of the positions of ``vertices`` (B,)."""
+        soup = self.soup
+        polygon = soup.polygon[vertices]
+        x = self.positions[vertices]
+        # d(c x x)/dc = -[x]_x
+        skew = np.zeros((len(x), 3, 3))
+        skew[:, 0, 1], skew[:, 0, 2], skew[:, 1, 2] = -x[:, 2], x[:, 1], -x[:, 0]
+        skew[:, 1, 0], skew[:, 2, 0], skew[:, 2, 1] = x[:, 2], -x[:, 1], x[:, 0]
+        by_c = -matrix @ skew
+        k = np.arange(3)
+        self.entries(rows[..., None], 6 * polygon[:, None, None] + k, by_c)
+        self.entries(rows[..., None], 6 * polygon[:, None, None] + 3 + k, matrix)
+        column = self.vertex_column0 + 2 * vertices[:, None]
+        self.entries(rows, column, np.einsum("bmk,bk->bm", matrix, soup.axes1[polygon]))
+        self.entries(rows, column + 1, np.einsum("bmk,bk->bm", matrix, soup.axes2[polygon]))
+
+    def solve(self, damping: float = 1e-9) -> np.ndarray:
+        if not self.rows:
+            return np.zeros(self.unknowns)
+        jacobian = sp.csr_matrix((np.concatenate(self.vals), (np.concatenate(self.rows), np.concatenate(self.cols))),
+                                 shape=(self.row_count, self.unknowns))
+        residual = np.concatenate(self.residuals)
+        normal = (jacobian.T @ jacobian).tocsc()
+        diagonal = normal.diagonal()
+        # Levenberg damping: the rotation of a polygon about its own normal, undone by its 2D
+        # coordinates, is a null direction of the energy
+        normal = normal + sp.diags(damping * max(diagonal.max(), 1e-300) + damping * diagonal + 1e-300)
+        return -spsolve(normal, jacobian.T @ residual)
+
+
+def gauss_newton_step(soup: Soup, matches: Matches, weights: Weights, length_unit: float,
+                      frozen: np.ndarray | None = None) -> float:
+    """One linearize-solve-update step; returns the largest vertex displacement.
+
+    ``frozen`` (P,) bool keeps those polygons and their vertices where they are (a local re-snap).
+    """
+    positions = soup.positions()
+    system = _System(soup, positions)
+    normals = soup.normals()
+    scale = 1.0 / length_unit
+    s_snap, s_ref, s_perp, s_cur = (np.sqrt(w) for w in (weights.snap, weights.ref, weights.perp, weights.cur))
+
+    if len(matches.vv):
+        a, b = matches.vv[:, 0], matches.vv[:, 1]
+        rows = system.new_rows(s_snap * scale * (positions[a] - positions[b]))
+        eye = np.broadcast_to(np.eye(3), (len(a), 3, 3)) * (s_snap * scale)
+        system.point(rows, eye, a)
+        system.point(rows, -eye, b)
+
+    if len(matches.ve):
+        v, e = matches.ve[:, 0], matches.ve[:, 1]
+        start, end = positions[e], positions[soup.succ[e]]
+        along = end - start
+        length2 = np.maximum(np.einsum("ij,ij->i", along, along), 1e-300)
+        t = np.clip(np.einsum("ij,ij->i", positions[v] - start, along) / length2, 0, 1)
+        direction = along / np.sqrt(length2)[:, None]
+        project = (np.eye(3) - direction[:, :, None] * direction[:, None, :]) * (s_snap * scale)
+        gap = positions[v] - (1 - t)[:, None] * start - t[:, None] * end
+        rows = system.new_rows(np.einsum("bij,bj->bi", project, gap))
+        system.point(rows, project, v)
+        system.point(rows, -(1 - t)[:, None, None] * project, e)
+        system.point(rows, -t[:, None, None] * project, soup.succ[e])
+
+    if len(matches.vf):
+        v, face = matches.vf[:, 0], matches.vf[:, 1]
+        n = normals[face]
+        w = s_snap * scale
+        rows = system.new_rows((w * (np.einsum("ij,ij->i", n, positions[v] - soup.origins[face])))[:, None])
+        system.point(rows, w * n[:, None, :], v)
+        system.entries(rows, 6 * face[:, None] + np.arange(3), w * np.cross(n, positions[v]))
+        system.entries(rows, 6 * face[:, None] + 3 + np.arange(3), -w * n)
+
+    held = np.flatnonzero(np.isfinite(soup.reference[soup.polygon, 0]))
+    if len(held):
+        reference = soup.reference[soup.polygon[held]]
+        w = s_ref * scale
+        rows = system.new_rows((w * (np.einsum("ij,ij->i", reference[:, :3], positions[held]) - reference[:, 3]))[:, None])
+        system.point(rows, w * reference[:, None, :3], held)
+
+    everyone = np.arange(soup.vertex_count)
+    rows = system.new_rows(np.zeros((soup.vertex_count, 3)))
+    system.point(rows, np.broadcast_to(np.eye(3), (soup.vertex_count, 3, 3)) * (s_cur * scale), everyone)
+
+    window = np.sin(np.radians(weights.right_angle_window_degrees))
+    pairs = _adjacent_polygons(soup, matches)
+    if len(pairs):
+        cosine = np.einsum("ij,ij->i", normals[pairs[:, 0]], normals[pairs[:, 1]])
+        pairs, cosine = pairs[np.abs(cosine) < window], cosine[np.abs(cosine) < window]
+        if len(pairs):
+            i, j = pairs[:, 0], pairs[:, 1]
+            rows = system.new_rows((s_perp * cosine)[:, None])
+            system.entries(rows, 6 * i[:, None] + np.arange(3), s_perp * np.cross(normals[i], normals[j]))
+            system.entries(rows, 6 * j[:, None] + np.arange(3), s_perp * np.cross(normals[j], normals[i]))
+
+    a, b = everyone, soup.succ[everyone]
+    c = soup.succ[b]
+    e1, e2 = soup.xy[b] - soup.xy[a], soup.xy[c] - soup.xy[b]
+    lengths = np.linalg.norm(e1, axis=1) * np.linalg.norm(e2, axis=1)
+    ok = lengths > 0
+    cosine = np.where(ok, np.einsum("ij,ij->i", e1, e2) / np.where(ok, lengths, 1), 1.0)
+    corner = ok & (np.abs(cosine) < window) & (c != a)
+    if np.any(corner):
+        a, b, c, e1, e2, lengths = a[corner], b[corner], c[corner], e1[corner], e2[corner], lengths[corner]
+        rows = system.new_rows(s_perp * cosine[corner])
+        w = (s_perp / lengths)[:, None]
+        for vertex, gradient in ((a, -e2 * w), (b, (e2 - e1) * w), (c, e1 * w)):
+            column = system.vertex_column0 + 2 * vertex
+            system.entries(rows, column, gradient[:, 0])
+            system.entries(rows, column + 1, gradient[:, 1])
+
+    if frozen is not None and np.any(frozen):
+        _freeze(system, soup, frozen)
+    delta = system.solve()
+    return apply_motion(soup, delta, positions)
+
+
+def _freeze(system: _System, soup: Soup, frozen: np.ndarray) -> None:
+    """Pin frozen polygons (their motion and vertices) with very stiff rows."""
+    polygons = np.flatnonzero(frozen)
+    stiff = 1e6
+    columns = (6 * polygons[:, None] + np.arange(6)).ravel()
+    vertices = np.flatnonzero(frozen[soup.polygon])
+    columns = np.r_[columns, system.vertex_column0 + 2 * vertices, system.vertex_column0 + 2 * vertices + 1]
+    rows = system.new_rows(np.zeros(len(columns)))
+    system.entries(rows, columns, np.full(len(columns), stiff))
+
+
+def _adjacent_polygons(soup: Soup, matches: Matches) -> np.ndarray:
+    pairs = [np.column_stack([soup.polygon[matches.vv[:, 0]], soup.polygon[matches.vv[:, 1]]]),
+             np.column_stack([soup.polygon[matches.ve[:, 0]], soup.polygon[matches.ve[:, 1]]]),
+             np.column_stack([soup.polygon[matches.vf[:, 0]], matches.vf[:, 1]])]
+    pairs = np.sort(np.concatenate(pairs), axis=1)
+    pairs = pairs[pairs[:, 0] != pairs[:, 1]]
+    return np.unique(pairs, axis=0) if len(pairs) else pairs.reshape(0, 2)
+
+
+def apply_motion(soup: Soup, delta: np.ndarray, before: np.ndarray) -> float:
+    """Move frames by the helical motions in ``delta`` and vertices by their 2D steps."""
+    motion = delta[: 6 * soup.polygon_count].reshape(-1, 6)
+    for index, (c, cbar) in enumerate(zip(motion[:, :3], motion[:, 3:])):
+        rotation, translation = helical_motion(c, cbar)
+        soup.origins[index] = rotation @ soup.origins[index] + translation
+        soup.axes1[index] = rotation @ soup.axes1[index]
+        soup.axes2[index] = rotation @ soup.axes2[index]
+        # re-orthonormalize against round-off accumulating over many iterations
+        soup.axes1[index] /= np.linalg.norm(soup.axes1[index])
+        soup.axes2[index] -= (soup.axes2[index] @ soup.axes1[index]) * soup.axes1[index]
+        soup.axes2[index] /= np.linalg.norm(soup.axes2[index])
+    soup.xy += delta[6 * soup.polygon_count:].reshape(-1, 2)
+    after = soup.positions()
+    return float(np.max(np.linalg.norm(after - before, axis=1))) if len(after) else 0.0
+
+
+def helical_motion(c: np.ndarray, cbar: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The rigid motion x -> R x + t whose velocity field at the start is cbar + c x x.
+
+    The screw axis has direction c / |c|, passes through (c x cbar) / |c|^2, rotates by |c| and
+    advances by the pitch (c . cbar) / |c|^2 times the angle.
+    """
+    angle = float(np.linalg.norm(c))
+    if angle < 1e-12:
+        return np.eye(3), cbar.copy()
+    axis = c / angle
+    point = np.cross(c, cbar) / angle ** 2
+    pitch = float(c @ cbar) / angle ** 2
+    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    rotation = np.eye(3) + np.sin(angle) * k + (1 - np.cos(angle)) * (k @ k)
+    translation = point - rotation @ point + pitch * angle * axis
+    return rotation, translation
