@@ -21,6 +21,8 @@ import shapely
 from snapwright.snap.search import Matches, edge_edge_matches, intersection_lines
 from snapwright.snap.soup import Soup
 
+COLLAPSE = 0.1   # an induced match shrinking an edge below this fraction of its length collapses it
+
 
 def local_prune(soup: Soup, matches: Matches, positions: np.ndarray) -> tuple[Matches, dict[str, int]]:
     """One match per (vertex, other polygon) for vertex-vertex; for vertex-edge, only the closest
@@ -226,6 +228,12 @@ class _DegeneracyCheck:
         before = soup.shape(polygon)
         after = soup.shape(polygon, xy)
         if not after.is_valid or after.area <= 1e-12 * max(before.area, 1e-300):
+            return True
+        # an edge pulled to (nearly) nothing is a collapse even where the ring stays simple
+        touched = np.unique(np.r_[moved, soup.pred[moved]])
+        old = np.linalg.norm(soup.xy[soup.succ[touched]] - soup.xy[touched], axis=1)
+        new = np.linalg.norm(xy[soup.succ[touched]] - xy[touched], axis=1)
+        if np.any(new < COLLAPSE * old):
             return True
         return _signed_area(xy, soup.rings_of(polygon)[0]) * _signed_area(soup.xy, soup.rings_of(polygon)[0]) <= 0
 

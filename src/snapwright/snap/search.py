@@ -120,8 +120,15 @@ def _feasible(soup: Soup, positions: np.ndarray, first: np.ndarray, second: np.n
     ok[crossing] = ((_line_distance(first[crossing], line_points[crossing], line_directions[crossing]) <= reach1[crossing])
                     & (_line_distance(second[crossing], line_points[crossing], line_directions[crossing]) <= reach2[crossing]))
     ok[parallel] = ((_plane_distance(soup, poly2[parallel], first[parallel]) <= reach1[parallel])
-                    & (_plane_distance(soup, poly1[parallel], second[parallel]) <= reach2[parallel]))
+                    & (_plane_distance(soup, poly1[parallel], second[parallel]) <= reach2[parallel])
+                    & same_side(soup, poly1[parallel], poly2[parallel]))
     return ok
+
+
+def same_side(soup: Soup, first: np.ndarray, second: np.ndarray) -> np.ndarray:
+    """False for polygons facing opposite ways on parallel planes: the two sides of a thin part,
+    which must never be pulled onto each other."""
+    return np.einsum("ij,ij->i", soup.normals()[first], soup.normals()[second]) > -np.cos(np.arcsin(PARALLEL_SINE))
 
 
 @dataclass(frozen=True)
@@ -212,7 +219,8 @@ def _vertex_edge(soup, positions, radii, r_max, active) -> np.ndarray:
     feasible[c] = ((_line_distance(positions[v[c]], line_points[c], line_directions[c]) <= radii.r[v[c]])
                    & (edge_reach <= r_edge[c]))
     p = parallel
-    feasible[p] = ((_plane_distance(soup, soup.polygon[e[p]], positions[v[p]]) <= radii.r[v[p]])
+    feasible[p] = (same_side(soup, soup.polygon[v[p]], soup.polygon[e[p]])
+                   & (_plane_distance(soup, soup.polygon[e[p]], positions[v[p]]) <= radii.r[v[p]])
                    & (np.maximum(_plane_distance(soup, soup.polygon[v[p]], a[p]),
                                  _plane_distance(soup, soup.polygon[v[p]], b[p])) <= r_edge[p]))
     return np.column_stack([v[feasible], e[feasible]]).astype(np.int64)
@@ -235,6 +243,7 @@ def _vertex_face(soup, positions, radii, r_max, vv, ve, active) -> np.ndarray:
         near = candidates[np.all((positions[candidates] >= lo[face] - radii.r[candidates, None])
                                  & (positions[candidates] <= hi[face] + radii.r[candidates, None]), axis=1)]
         near = near[soup.polygon[near] != face]
+        near = near[same_side(soup, soup.polygon[near], np.full(len(near), face))]
         if not len(near):
             continue
         near = near[_plane_distance(soup, np.full(len(near), face), positions[near]) <= radii.r[near]]

@@ -1,0 +1,180 @@
+"""O-Snap snapping: pruning configurations of the thesis's Figures 5.4, 5.5 and 5.8, the motion
+model, the optimizer closing a soup, and the whole reconstruction against ground truth."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from snapwright.evaluate import evaluate_against_reference
+from snapwright.evaluate.faces import truth_regions
+from snapwright.geometry import edge_use_counts, newell_normal
+from snapwright.model import PlanarPolygon, Plane
+from snapwright.recon import reconstruct
+from snapwright.snap import SnapSettings, Soup, snap, snap_polygons
+from snapwright.snap.optimize import helical_motion
+from snapwright.snap.prune import global_prune, local_prune
+from snapwright.snap.search import Matches
+from snapwright.synth import ScanSettings, make_building, simulate_scan
+
+
+def polygon(*corners, segment=0) -> PlanarPolygon:
+    """A planar polygon through 3D corners given counter-clockwise seen from outside."""
+    ring = np.asarray(corners, dtype=np.float64)
+    normal = newell_normal(ring)
+    plane = Plane(normal, float(normal @ ring[0]))
+    return PlanarPolygon(plane, plane.to_2d(ring), [], segment)
+
+
+def vertex(soup: Soup, index: int, point) -> int:
+    """The soup vertex of polygon ``index`` at ``point``."""
+    members = np.flatnonzero(soup.polygon == index)
+    return int(members[np.argmin(np.linalg.norm(soup.positions()[members] - point, axis=1))])
+
+
+def edge(soup: Soup, index: int, start, end) -> int:
+    a, b = vertex(soup, index, start), vertex(soup, index, end)
+    return a if soup.succ[a] == b else b
+
+
+def pairs(array: np.ndarray) -> set[frozenset]:
+    return {frozenset(map(int, row)) for row in array}
+
+
+# A parapet: inner face P (x = 0), a thin top C (z = H, 0 <= x <= T), outer face Q (x = T).
+H, T, L = 1.0, 0.1, 4.0
+PARAPET = [polygon((0, 0, 0), (0, 0, H), (0, L, H), (0, L, 0), segment=0),
+           polygon((0, 0, H), (T, 0, H), (T, L, H), (0, L, H), segment=1),
+           polygon((T, 0, 0), (T, L, 0), (T, L, H), (T, 0, H), segment=2)]
+
+
+def test_figure_5_4_a_match_jumping_a_thin_polygon_is_pruned():
+    soup = Soup.from_polygons(PARAPET)
+    p, c1 = vertex(soup, 0, (0, 0, H)), vertex(soup, 1, (0, 0, H))
+    c2, q = vertex(soup, 1, (T, 0, H)), vertex(soup, 2, (T, 0, H))
+    matches = Matches(vv=np.array([[p, c1], [c2, q], [p, q]]))
+    kept, report = global_prune(soup, matches, soup.positions())
+    assert pairs(kept.vv) == {frozenset((p, c1)), frozenset((c2, q))}
+    assert report["global cycle"] == 1
+
+
+def test_figure_5_5_a_vertex_edge_match_that_would_collapse_the_top_is_pruned():
+    soup = Soup.from_polygons(PARAPET)
+    p = vertex(soup, 0, (0, 0, H))
+    c1, c1_far = vertex(soup, 1, (0, 0, H)), vertex(soup, 1, (0, L, H))
+    c2, c2_far = vertex(soup, 1, (T, 0, H)), vertex(soup, 1, (T, L, H))
+    q, q_far = vertex(soup, 2, (T, 0, H)), vertex(soup, 2, (T, L, H))
+    top_of_q = edge(soup, 2, (T, 0, H), (T, L, H))
+    correct = [[p, c1], [vertex(soup, 0, (0, L, H)), c1_far], [c2, q], [c2_far, q_far]]
+    # p lies (nearly) over Q's top edge: a vertex-edge match across C, false
+    matches = Matches(vv=np.array(correct), ve=np.array([[p, top_of_q]]))
+    kept, report = global_prune(soup, matches, soup.positions())
+    assert len(kept.ve) == 0 and report["global cycle"] == 1
+    assert pairs(kept.vv) == pairs(np.array(correct))
+
+
+def test_figure_5_8_a_chain_over_two_thin_polygons_is_verified_geometrically():
+    # a step: P (x = 0) up to H, C1 on top (z = H), C2 down the riser (x = T), Q the lower tread
+    s = 0.1
+    soup = Soup.from_polygons([
+        polygon((0, 0, 0), (0, 0, H), (0, L, H), (0, L, 0), segment=0),
+        polygon((0, 0, H), (T, 0, H), (T, L, H), (0, L, H), segment=1),
+        polygon((T, 0, H - s), (T, L, H - s), (T, L, H), (T, 0, H), segment=2),
+        polygon((T, 0, H - s), (3, 0, H - s), (3, L, H - s), (T, L, H - s), segment=3)])
+    p, q = vertex(soup, 0, (0, 0, H)), vertex(soup, 3, (T, 0, H - s))
+    chain = [[p, vertex(soup, 1, (0, 0, H))],
+             [vertex(soup, 1, (T, 0, H)), vertex(soup, 2, (T, 0, H))],
+             [vertex(soup, 2, (T, 0, H - s)), q]]
+    matches = Matches(vv=np.array(chain + [[p, q]]))
+    kept, report = global_prune(soup, matches, soup.positions())
+    # two constraint edges on the cycle: no cycle test fires, the induced matches do
+    assert report["global cycle"] == 0 and report["global induced"] == 1
+    assert pairs(kept.vv) == pairs(np.array(chain))
+
+
+def test_local_pruning_keeps_one_partner_per_polygon():
+    soup = Soup.from_polygons([
+        polygon((0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0), segment=0),
+        polygon((1.01, 0, 0), (1.01, 0, -1), (1.01, 0.02, -1), (1.01, 0.02, 0), segment=1)])
+    p = vertex(soup, 0, (1, 0, 0))
+    near, far = vertex(soup, 1, (1.01, 0, 0)), vertex(soup, 1, (1.01, 0.02, 0))
+    kept, report = local_prune(soup, Matches(vv=np.array([[p, near], [p, far]])), soup.positions())
+    assert pairs(kept.vv) == {frozenset((p, near))} and report["local vertex-vertex"] == 1
+
+
+def test_helical_motion_is_rigid_and_starts_with_the_given_velocity():
+    rng = np.random.default_rng(1)
+    for _ in range(5):
+        c, cbar = rng.normal(size=3) * 0.3, rng.normal(size=3)
+        rotation, translation = helical_motion(c, cbar)
+        assert np.allclose(rotation @ rotation.T, np.eye(3)) and np.isclose(np.linalg.det(rotation), 1)
+        x = rng.normal(size=3)
+        small_r, small_t = helical_motion(c * 1e-6, cbar * 1e-6)
+        velocity = (small_r @ x + small_t - x) / 1e-6
+        assert np.allclose(velocity, cbar + np.cross(c, x), atol=1e-5)
+
+
+def box_soup(gap: float, seed: int = 0) -> list[PlanarPolygon]:
+    """The five visible faces of a 4 x 3 x 2 box, each shrunk by ``gap`` and slightly tilted."""
+    rng = np.random.default_rng(seed)
+    a, b, h = 4.0, 3.0, 2.0
+    faces = [[(0, 0, 0), (a, 0, 0), (a, 0, h), (0, 0, h)], [(a, 0, 0), (a, b, 0), (a, b, h), (a, 0, h)],
+             [(a, b, 0), (0, b, 0), (0, b, h), (a, b, h)], [(0, b, 0), (0, 0, 0), (0, 0, h), (0, b, h)],
+             [(0, 0, h), (a, 0, h), (a, b, h), (0, b, h)]]
+    result = []
+    for k, face in enumerate(faces):
+        ring = np.asarray(face, dtype=np.float64)
+        centre = ring.mean(axis=0)
+        ring = centre + (ring - centre) * (1 - gap / np.linalg.norm(ring - centre, axis=1, keepdims=True))
+        ring += rng.normal(scale=gap / 10, size=ring.shape)
+        result.append(polygon(*ring, segment=k))
+    return result
+
+
+def test_snapping_closes_a_box_soup_and_finds_its_corners():
+    soup = box_soup(gap=0.08)
+    diagonal = np.sqrt(4 ** 2 + 3 ** 2 + 2 ** 2)
+    result = snap_polygons(soup, SnapSettings(r_max=0.04 * diagonal, length_unit=diagonal / 30), ground_z=0.0)
+    assert result.report["watertight"], result.report
+    assert result.report["faces"] == 6 and result.report["ground_added"]
+    corners = np.array([(x, y, z) for x in (0, 4) for y in (0, 3) for z in (0, 2)], dtype=np.float64)
+    assert len(result.mesh.vertices) == 8
+    error = np.linalg.norm(result.mesh.vertices[:, None] - corners[None], axis=2).min(axis=1)
+    assert error.max() < 0.03
+    counts = edge_use_counts(result.mesh)
+    assert set(counts.values()) == {2}
+
+
+def test_snapping_keeps_a_thin_slab_thin():
+    # a wall slab thinner than r_max: its top must not collapse onto one line
+    slab = PARAPET + [polygon((0, 0, 0), (T, 0, 0), (T, 0, H), (0, 0, H), segment=3)]
+    shrunk = []
+    for p in slab:
+        shape = p.shape.buffer(-0.01, join_style="mitre")
+        shrunk.append(PlanarPolygon(p.plane, np.asarray(shape.exterior.coords)[:-1], [], p.segment))
+    soup = Soup.from_polygons(shrunk)
+    area_before = soup.shape(1).area
+    snap(soup, SnapSettings(r_max=0.3, length_unit=0.2))
+    assert soup.shape(1).area > 0.9 * area_before
+    assert soup.shape(1).is_valid
+
+
+def test_degenerate_step_is_refused_not_folded():
+    soup = Soup.from_polygons(box_soup(gap=0.08))
+    snap(soup, SnapSettings(r_max=0.2, length_unit=0.2))
+    for index in range(soup.polygon_count):
+        assert soup.shape(index).is_valid and soup.shape(index).area > 0
+
+
+@pytest.mark.parametrize("kind", ["gable", "hip", "l-shaped", "tower"])
+def test_reconstruction_of_a_bare_house_is_closed_and_accurate(kind):
+    truth = make_building(kind, 0, details=False)
+    scan = simulate_scan(truth, ScanSettings(noise=0.005, scanners="all", seed=0))
+    result = reconstruct(scan)
+    assert result.snapping["watertight"], result.snapping
+    regions, _ = truth_regions(truth)
+    assert len(set(result.mesh.objects)) == len(regions)
+    measured = evaluate_against_reference(result.mesh, truth, samples=30_000)
+    assert measured["model_to_reference"]["mean"] <= 0.0001
+    assert measured["model_to_reference"]["max"] <= 0.0006
+    assert measured["reference_to_model"]["mean"] <= 0.0001
