@@ -21,6 +21,8 @@ from snapwright.snap.optimize import Weights
 from snapwright.snap.snapping import SnapSettings, SnapState, snap
 from snapwright.snap.soup import Soup
 
+MERGE_PASSES = 3   # merging can bring further coplanar neighbours into contact; a few passes settle it
+
 __all__ = ["SnapResult", "SnapSettings", "Weights", "snap_polygons", "snap", "Soup"]
 
 
@@ -40,16 +42,20 @@ def snap_polygons(polygons: list[PlanarPolygon], settings: SnapSettings, *, open
     clock = time.perf_counter()
     soup = Soup.from_polygons(polygons)
     state = snap(soup, settings)
-    merged_polygons, merged = merge_coplanar(soup, state.matches, coplanar_tolerance or settings.r_max / 4,
-                                             weld_tolerance=1e-6 * settings.length_unit)
-    first = state.report
-    if merged:
+    merged = 0
+    for _ in range(MERGE_PASSES):
+        merged_polygons, count = merge_coplanar(soup, state.matches, coplanar_tolerance or settings.r_max / 4,
+                                                seam=settings.r_max / 8, min_hole=settings.r_max)
+        if not count:
+            break
+        merged += count
+        before = state.report
         soup = Soup.from_polygons(merged_polygons)
         state = snap(soup, settings)
-        for stage, seconds in first["seconds"].items():
+        for stage, seconds in before["seconds"].items():
             state.report["seconds"][stage] += seconds
-        state.report["rounds"] += first["rounds"]
-        state.report["gauss_newton_steps"] += first["gauss_newton_steps"]
+        state.report["rounds"] += before["rounds"]
+        state.report["gauss_newton_steps"] += before["gauss_newton_steps"]
     closing = time.perf_counter()
     closed = close_mesh(soup, state.matches, open_ground, ground_z, ground_band=settings.r_max,
                         points=points, point_segments=point_segments, noise=noise)
