@@ -8,7 +8,7 @@ Energy (squared residuals, distances in units of ``length_unit``):
   + lambda_ref  E_ref     vertices' distances to their polygon's initial (fitted) plane
   + lambda_perp (E_perp1 + E_perp2)   normals of adjacent polygons, and successive edges, that are
                           within 20 degrees of a right angle pushed to exactly 90 degrees
-  + lambda_cur  E_cur     each vertex held near where this iteration started
+  + lambda_cur  E_cur     each vertex held near where it was when this optimization began
 
 Each iteration solves the linearized problem with a sparse solver and moves every frame by the
 helical motion of (c, cbar) (Pottmann et al. 2006), so frames stay orthonormal: a polygon is
@@ -81,29 +81,47 @@ class _System:
         self.entries(rows, column, np.einsum("bmk,bk->bm", matrix, soup.axes1[polygon]))
         self.entries(rows, column + 1, np.einsum("bmk,bk->bm", matrix, soup.axes2[polygon]))
 
-    def solve(self, damping: float = 1e-9) -> np.ndarray:
+    def solve(self, free: np.ndarray | None = None, damping: float = 1e-9) -> np.ndarray:
+        """The least-squares step; ``free`` (unknowns,) bool solves for those only (others stay 0)."""
+        delta = np.zeros(self.unknowns)
         if not self.rows:
-            return np.zeros(self.unknowns)
+            return delta
         jacobian = sp.csr_matrix((np.concatenate(self.vals), (np.concatenate(self.rows), np.concatenate(self.cols))),
                                  shape=(self.row_count, self.unknowns))
         residual = np.concatenate(self.residuals)
+        columns = np.arange(self.unknowns) if free is None else np.flatnonzero(free)
+        if not len(columns):
+            return delta
+        jacobian = jacobian[:, columns]
         normal = (jacobian.T @ jacobian).tocsc()
         diagonal = normal.diagonal()
         # Levenberg damping: the rotation of a polygon about its own normal, undone by its 2D
         # coordinates, is a null direction of the energy
         normal = normal + sp.diags(damping * max(diagonal.max(), 1e-300) + damping * diagonal + 1e-300)
-        return -spsolve(normal, jacobian.T @ residual)
+        delta[columns] = -spsolve(normal, jacobian.T @ residual)
+        return delta
 
 
 def gauss_newton_step(soup: Soup, matches: Matches, weights: Weights, length_unit: float,
-                      frozen: np.ndarray | None = None) -> float:
+                      frozen: np.ndarray | None = None, anchor: np.ndarray | None = None) -> float:
     """One linearize-solve-update step; returns the largest vertex displacement.
+
+    ``anchor`` (V, 3) are the positions E_cur holds the vertices near (default: where they are
+    now, which makes E_cur a damping of this step only).
 
     ``frozen`` (P,) bool keeps those polygons and their vertices where they are (a local re-snap).
     """
     positions = soup.positions()
     system = _System(soup, positions)
     normals = soup.normals()
+    if frozen is not None and np.any(frozen):
+        # terms among frozen elements only are constants: leave them out
+        moving = ~frozen[soup.polygon]
+        matches = Matches(matches.vv[moving[matches.vv].any(axis=1)],
+                          matches.ve[moving[matches.ve[:, 0]] | moving[matches.ve[:, 1]]],
+                          matches.vf[moving[matches.vf[:, 0]] | ~frozen[matches.vf[:, 1]]], matches.ee)
+    else:
+        moving = np.ones(soup.vertex_count, dtype=bool)
     scale = 1.0 / length_unit
     s_snap, s_ref, s_perp, s_cur = (np.sqrt(w) for w in (weights.snap, weights.ref, weights.perp, weights.cur))
 
@@ -137,19 +155,22 @@ def gauss_newton_step(soup: Soup, matches: Matches, weights: Weights, length_uni
         system.entries(rows, 6 * face[:, None] + np.arange(3), w * np.cross(n, positions[v]))
         system.entries(rows, 6 * face[:, None] + 3 + np.arange(3), -w * n)
 
-    held = np.flatnonzero(np.isfinite(soup.reference[soup.polygon, 0]))
+    held = np.flatnonzero(np.isfinite(soup.reference[soup.polygon, 0]) & moving)
     if len(held):
         reference = soup.reference[soup.polygon[held]]
         w = s_ref * scale
         rows = system.new_rows((w * (np.einsum("ij,ij->i", reference[:, :3], positions[held]) - reference[:, 3]))[:, None])
         system.point(rows, w * reference[:, None, :3], held)
 
-    everyone = np.arange(soup.vertex_count)
-    rows = system.new_rows(np.zeros((soup.vertex_count, 3)))
-    system.point(rows, np.broadcast_to(np.eye(3), (soup.vertex_count, 3, 3)) * (s_cur * scale), everyone)
+    everyone = np.flatnonzero(moving)
+    offset = np.zeros((len(everyone), 3)) if anchor is None else positions[everyone] - anchor[everyone]
+    rows = system.new_rows(s_cur * scale * offset)
+    system.point(rows, np.broadcast_to(np.eye(3), (len(everyone), 3, 3)) * (s_cur * scale), everyone)
 
     window = np.sin(np.radians(weights.right_angle_window_degrees))
     pairs = _adjacent_polygons(soup, matches)
+    if frozen is not None and len(pairs):
+        pairs = pairs[~(frozen[pairs[:, 0]] & frozen[pairs[:, 1]])]
     if len(pairs):
         cosine = np.einsum("ij,ij->i", normals[pairs[:, 0]], normals[pairs[:, 1]])
         pairs, cosine = pairs[np.abs(cosine) < window], cosine[np.abs(cosine) < window]
@@ -175,21 +196,17 @@ def gauss_newton_step(soup: Soup, matches: Matches, weights: Weights, length_uni
             system.entries(rows, column, gradient[:, 0])
             system.entries(rows, column + 1, gradient[:, 1])
 
+    free = None
     if frozen is not None and np.any(frozen):
-        _freeze(system, soup, frozen)
-    delta = system.solve()
+        # a local re-snap: frozen polygons are constants, only the others' unknowns are solved
+        free = np.zeros(system.unknowns, dtype=bool)
+        moving = np.flatnonzero(~frozen)
+        free[(6 * moving[:, None] + np.arange(6)).ravel()] = True
+        vertices = np.flatnonzero(~frozen[soup.polygon])
+        free[system.vertex_column0 + 2 * vertices] = True
+        free[system.vertex_column0 + 2 * vertices + 1] = True
+    delta = system.solve(free)
     return apply_motion(soup, delta, positions)
-
-
-def _freeze(system: _System, soup: Soup, frozen: np.ndarray) -> None:
-    """Pin frozen polygons (their motion and vertices) with very stiff rows."""
-    polygons = np.flatnonzero(frozen)
-    stiff = 1e6
-    columns = (6 * polygons[:, None] + np.arange(6)).ravel()
-    vertices = np.flatnonzero(frozen[soup.polygon])
-    columns = np.r_[columns, system.vertex_column0 + 2 * vertices, system.vertex_column0 + 2 * vertices + 1]
-    rows = system.new_rows(np.zeros(len(columns)))
-    system.entries(rows, columns, np.full(len(columns), stiff))
 
 
 def _adjacent_polygons(soup: Soup, matches: Matches) -> np.ndarray:
@@ -204,7 +221,8 @@ def _adjacent_polygons(soup: Soup, matches: Matches) -> np.ndarray:
 def apply_motion(soup: Soup, delta: np.ndarray, before: np.ndarray) -> float:
     """Move frames by the helical motions in ``delta`` and vertices by their 2D steps."""
     motion = delta[: 6 * soup.polygon_count].reshape(-1, 6)
-    for index, (c, cbar) in enumerate(zip(motion[:, :3], motion[:, 3:])):
+    for index in np.flatnonzero(np.any(motion != 0, axis=1)):
+        c, cbar = motion[index, :3], motion[index, 3:]
         rotation, translation = helical_motion(c, cbar)
         soup.origins[index] = rotation @ soup.origins[index] + translation
         soup.axes1[index] = rotation @ soup.axes1[index]

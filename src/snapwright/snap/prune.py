@@ -120,14 +120,24 @@ class MatchGraph:
         return True
 
 
-def global_prune(soup: Soup, matches: Matches, positions: np.ndarray) -> tuple[Matches, dict[str, int]]:
-    """Drop vertex-vertex and vertex-edge matches that would collapse or fold a polygon."""
+def global_prune(soup: Soup, matches: Matches, positions: np.ndarray,
+                 only: np.ndarray | None = None) -> tuple[Matches, dict[str, int]]:
+    """Drop vertex-vertex and vertex-edge matches that would collapse or fold a polygon.
+
+    ``only`` (V,) bool judges just the matches with an element there (a local re-snap); the
+    others still take part in every chain.
+    """
     ee = edge_edge_matches(soup, matches.vv, matches.ve)
     graph = MatchGraph(soup, Matches(matches.vv, matches.ve, matches.vf, ee))
     v = soup.vertex_count
     candidates = [(int(a), int(b)) for a, b in matches.vv] + [(int(p), v + int(e)) for p, e in matches.ve]
-    lengths = [_match_length(soup, positions, a, b) for a, b in candidates]
-    order = np.argsort(-np.asarray(lengths), kind="stable")
+    lengths = np.r_[np.linalg.norm(positions[matches.vv[:, 0]] - positions[matches.vv[:, 1]], axis=1),
+                    vertex_edge_distance(soup, positions, matches.ve)]
+    order = np.argsort(-lengths, kind="stable")
+    if only is not None:
+        judged = np.r_[only[matches.vv].any(axis=1) if len(matches.vv) else np.zeros(0, bool),
+                       (only[matches.ve[:, 0]] | only[matches.ve[:, 1]]) if len(matches.ve) else np.zeros(0, bool)]
+        order = order[judged[order]]
     dropped: set[tuple[int, int]] = set()
 
     for index in order:
@@ -153,12 +163,6 @@ def global_prune(soup: Soup, matches: Matches, positions: np.ndarray) -> tuple[M
     vv, ve = matches.vv[keep_vv], matches.ve[keep_ve]
     return (Matches(vv, ve, matches.vf, edge_edge_matches(soup, vv, ve)),
             {"global cycle": cycles, "global induced": induced})
-
-
-def _match_length(soup: Soup, positions: np.ndarray, a: int, b: int) -> float:
-    if b < soup.vertex_count:
-        return float(np.linalg.norm(positions[a] - positions[b]))
-    return float(vertex_edge_distance(soup, positions, np.array([[a, b - soup.vertex_count]]))[0])
 
 
 def _closes_constraint_cycle(graph: MatchGraph, a: int, b: int) -> bool:

@@ -39,6 +39,29 @@ class Matches:
         return {"vertex-vertex": len(self.vv), "vertex-edge": len(self.ve),
                 "vertex-face": len(self.vf), "edge-edge": len(self.ee)}
 
+    def __or__(self, other: "Matches") -> "Matches":
+        def union(a, b, symmetric=False):
+            both = np.concatenate([a, b])
+            if symmetric:
+                both = np.sort(both, axis=1)
+            return np.unique(both, axis=0) if len(both) else both
+        return Matches(union(self.vv, other.vv, True), union(self.ve, other.ve), union(self.vf, other.vf),
+                       union(self.ee, other.ee, True))
+
+    def touching(self, soup, vertices: np.ndarray) -> "Matches":
+        """The matches with an element at ``vertices`` ((V,) bool; an edge counts by either end)."""
+        edge_hit = vertices | vertices[soup.succ]
+        return Matches(self.vv[vertices[self.vv].any(axis=1)],
+                       self.ve[vertices[self.ve[:, 0]] | edge_hit[self.ve[:, 1]]],
+                       self.vf[vertices[self.vf[:, 0]]], np.zeros((0, 2), np.int64))
+
+    def apart_from(self, soup, vertices: np.ndarray) -> "Matches":
+        """The matches with no element at ``vertices`` ((V,) bool; an edge counts by either end)."""
+        edge_hit = vertices | vertices[soup.succ]
+        return Matches(self.vv[~vertices[self.vv].any(axis=1)],
+                       self.ve[~(vertices[self.ve[:, 0]] | edge_hit[self.ve[:, 1]])],
+                       self.vf[~vertices[self.vf[:, 0]]], np.zeros((0, 2), np.int64))
+
     def without_vertices(self, soup, vertices: np.ndarray) -> tuple["Matches", int]:
         """These matches less every one involving the given vertices or their edges."""
         vertices = np.asarray(vertices, dtype=np.int64)
@@ -55,12 +78,13 @@ class Matches:
         return tuple(tuple(map(tuple, np.sort(a, axis=1) if a is self.vv else a)) for a in (self.vv, self.ve, self.vf))
 
 
-def boundary_distances(soup: Soup) -> np.ndarray:
-    """(V,) distance of every vertex to its polygon's boundary without its two incident edges."""
+def boundary_distances(soup: Soup, polygons: np.ndarray | None = None) -> np.ndarray:
+    """(V,) distance of every vertex to its polygon's boundary without its two incident edges
+    (only for the vertices of ``polygons`` when given; the others get infinity)."""
     result = np.full(soup.vertex_count, np.inf)
     order = np.argsort(soup.polygon, kind="stable")
     bounds = np.searchsorted(soup.polygon[order], np.arange(soup.polygon_count + 1))
-    for index in range(soup.polygon_count):
+    for index in (range(soup.polygon_count) if polygons is None else polygons):
         members = order[bounds[index]:bounds[index + 1]]
         a = soup.xy[members]                          # edge starts
         b = soup.xy[soup.succ[members]]               # edge ends
@@ -137,8 +161,9 @@ class Radii:
     extended: np.ndarray   # (V,) extended radius r_c
 
 
-def search_radii(soup: Soup, positions: np.ndarray, r_max: float, tree: cKDTree | None = None) -> Radii:
-    r = np.minimum(r_max, boundary_distances(soup) / 2)
+def search_radii(soup: Soup, positions: np.ndarray, r_max: float, tree: cKDTree | None = None,
+                 polygons: np.ndarray | None = None) -> Radii:
+    r = np.minimum(r_max, boundary_distances(soup, polygons) / 2)
     tree = tree or cKDTree(positions)
     closest = np.full(soup.vertex_count, np.inf)
     pairs = tree.query_pairs(r_max, output_type="ndarray")
@@ -158,10 +183,16 @@ def find_matches(soup: Soup, r_max: float, active: np.ndarray | None = None) -> 
     """
     positions = soup.positions()
     tree = cKDTree(positions)
-    radii = search_radii(soup, positions, r_max, tree)
+    involved = None
+    if active is not None:
+        # every partner of an active element lies within r_max of it: only their polygons matter
+        near = tree.query_ball_point(positions[active], 2 * r_max, return_sorted=False)
+        reached = np.unique(np.concatenate([np.asarray(n, dtype=np.int64) for n in near])) if len(near) else []
+        involved = np.unique(soup.polygon[np.r_[np.flatnonzero(active), reached].astype(np.int64)])
+    radii = search_radii(soup, positions, r_max, tree, involved)
     vv = _vertex_vertex(soup, positions, radii, r_max, tree, active)
-    ve = _vertex_edge(soup, positions, radii, r_max, active)
-    vf = _vertex_face(soup, positions, radii, r_max, vv, ve, active)
+    ve = _vertex_edge(soup, positions, radii, r_max, active, involved)
+    vf = _vertex_face(soup, positions, radii, r_max, vv, ve, active, involved)
     return Matches(vv, ve, vf), radii
 
 
@@ -189,13 +220,14 @@ def _edge_samples(soup: Soup, positions: np.ndarray, spacing: float) -> tuple[np
     return start[edge] + t[:, None] * (end[edge] - start[edge]), edge
 
 
-def _vertex_edge(soup, positions, radii, r_max, active) -> np.ndarray:
+def _vertex_edge(soup, positions, radii, r_max, active, involved=None) -> np.ndarray:
     if soup.vertex_count == 0:
         return np.zeros((0, 2), np.int64)
     samples, sample_edge = _edge_samples(soup, positions, r_max)
+    queried = np.arange(soup.vertex_count) if involved is None else np.flatnonzero(np.isin(soup.polygon, involved))
     # a point within r_max of a segment lies within r_max + spacing / 2 of one of its samples
-    hits = cKDTree(samples).query_ball_point(positions, 1.5 * r_max, return_sorted=False)
-    vertex = np.repeat(np.arange(len(hits)), [len(h) for h in hits])
+    hits = cKDTree(samples).query_ball_point(positions[queried], 1.5 * r_max, return_sorted=False)
+    vertex = np.repeat(queried, [len(h) for h in hits])
     edge = sample_edge[np.concatenate([np.asarray(h, dtype=np.int64) for h in hits])] if len(vertex) else vertex
     pairs = np.unique(np.column_stack([vertex, edge]), axis=0)
     v, e = pairs[:, 0], pairs[:, 1]
@@ -226,7 +258,7 @@ def _vertex_edge(soup, positions, radii, r_max, active) -> np.ndarray:
     return np.column_stack([v[feasible], e[feasible]]).astype(np.int64)
 
 
-def _vertex_face(soup, positions, radii, r_max, vv, ve, active) -> np.ndarray:
+def _vertex_face(soup, positions, radii, r_max, vv, ve, active, involved=None) -> np.ndarray:
     """Vertices whose projection falls inside another polygon within r(p) of its plane."""
     if soup.polygon_count == 0:
         return np.zeros((0, 2), np.int64)
@@ -239,7 +271,7 @@ def _vertex_face(soup, positions, radii, r_max, vv, ve, active) -> np.ndarray:
     already |= set(zip(ve[:, 0].tolist(), soup.polygon[ve[:, 1]].tolist()))
     candidates = np.flatnonzero(radii.r > 0) if active is None else np.flatnonzero((radii.r > 0) & active)
     result = []
-    for face in range(soup.polygon_count):
+    for face in (range(soup.polygon_count) if involved is None else involved):
         near = candidates[np.all((positions[candidates] >= lo[face] - radii.r[candidates, None])
                                  & (positions[candidates] <= hi[face] + radii.r[candidates, None]), axis=1)]
         near = near[soup.polygon[near] != face]
@@ -258,25 +290,29 @@ def _vertex_face(soup, positions, radii, r_max, vv, ve, active) -> np.ndarray:
 
 
 def edge_edge_matches(soup: Soup, vv: np.ndarray, ve: np.ndarray) -> np.ndarray:
-    """Edges whose end points are tied by two vertex-vertex or vertex-edge matches (thesis 5.5.1)."""
-    partners: dict[int, set[int]] = {}
-    for a, b in vv.tolist():
-        partners.setdefault(a, set()).add(b)
-        partners.setdefault(b, set()).add(a)
-    links: dict[tuple[int, int], set[tuple]] = {}
+    """Edges whose end points are tied by two vertex-vertex or vertex-edge matches (thesis 5.5.1).
 
-    def link(e: int, f: int, why: tuple) -> None:
-        key = (min(e, f), max(e, f))
-        links.setdefault(key, set()).add(why)
-
-    for a, others in partners.items():
-        for b in others:
-            # edges leaving/entering a paired with edges leaving/entering b
-            for e in (a, int(soup.pred[a])):
-                for f in (b, int(soup.pred[b])):
-                    link(e, f, ("vv", min(a, b), max(a, b)))
-    for v, e in ve.tolist():
-        for own in (v, int(soup.pred[v])):
-            link(own, e, ("ve", v, e))
-    found = [key for key, why in links.items() if len(why) >= 2]
-    return np.array(sorted(found), dtype=np.int64).reshape(-1, 2)
+    Every vertex-vertex match (a, b) ties each edge at a to each edge at b; a vertex-edge match
+    (v, e) ties each edge at v to e. A pair of edges with two different ties matches.
+    """
+    firsts, seconds, reasons = [], [], []
+    if len(vv):
+        a, b = vv[:, 0], vv[:, 1]
+        for e in (a, soup.pred[a]):
+            for f in (b, soup.pred[b]):
+                firsts.append(e)
+                seconds.append(f)
+                reasons.append(np.arange(len(vv)))
+    if len(ve):
+        v, e = ve[:, 0], ve[:, 1]
+        for own in (v, soup.pred[v]):
+            firsts.append(own)
+            seconds.append(e)
+            reasons.append(len(vv) + np.arange(len(ve)))
+    if not firsts:
+        return np.zeros((0, 2), np.int64)
+    first, second, reason = np.concatenate(firsts), np.concatenate(seconds), np.concatenate(reasons)
+    low, high = np.minimum(first, second), np.maximum(first, second)
+    ties = np.unique(np.column_stack([low, high, reason]), axis=0)
+    pairs, count = np.unique(ties[:, :2], axis=0, return_counts=True)
+    return pairs[count >= 2].astype(np.int64)

@@ -6,6 +6,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from snapwright.snap.optimize import Weights, gauss_newton_step
 from snapwright.snap.prune import global_prune, local_prune, vertex_edge_distance
@@ -25,7 +26,7 @@ class SnapSettings:
     weights: Weights = Weights()
     rounds: int = 12                 # most search-optimize alternations
     steps: int = 8                   # most Gauss-Newton steps per round
-    tolerance: float = 1e-4          # a step moving no vertex further than this (x unit) has converged
+    tolerance: float = 1e-3          # a step moving no vertex further than this (x unit) has converged
 
 
 @dataclass
@@ -36,8 +37,13 @@ class SnapState:
 
 
 def snap(soup: Soup, settings: SnapSettings, active: np.ndarray | None = None,
-         frozen: np.ndarray | None = None) -> SnapState:
-    """Snap ``soup`` in place; ``active`` (V,) limits the search, ``frozen`` (P,) pins polygons."""
+         frozen: np.ndarray | None = None, fixed: Matches | None = None) -> SnapState:
+    """Snap ``soup`` in place.
+
+    For a local re-snap: ``active`` (V,) bool limits the search and the pruning to matches with
+    an element there, ``fixed`` are the matches kept from before elsewhere, ``frozen`` (P,) bool
+    polygons stay where they are.
+    """
     seconds = {"search": 0.0, "pruning": 0.0, "optimization": 0.0}
     pruned: dict[str, int] = {}
     previous = None
@@ -47,17 +53,30 @@ def snap(soup: Soup, settings: SnapSettings, active: np.ndarray | None = None,
     for rounds in range(1, settings.rounds + 1):
         clock = time.perf_counter()
         found, _ = find_matches(soup, settings.r_max, active)
+        if fixed is not None:
+            found = found | fixed
         seconds["search"] += time.perf_counter() - clock
         clock = time.perf_counter()
         positions = soup.positions()
-        matches, local = local_prune(soup, found, positions)
-        matches, global_ = global_prune(soup, matches, positions)
+        if active is None:
+            matches, local = local_prune(soup, found, positions)
+            matches, global_ = global_prune(soup, matches, positions)
+        else:
+            # only matches within the polygons around the edit can change: prune those
+            near = np.isin(soup.polygon, soup.polygon[active])
+            judged, rest = found.touching(soup, near), found.apart_from(soup, near)
+            judged, local = local_prune(soup, judged, positions)
+            judged, global_ = global_prune(soup, judged, positions, active)
+            matches = judged | rest
         pruned = {**local, **global_, "degenerate step": pruned.get("degenerate step", 0)}
         seconds["pruning"] += time.perf_counter() - clock
         clock = time.perf_counter()
         moved = 0.0
+        # E_cur holds the vertices near where this round found them: within a round the energy
+        # is then fixed and Gauss-Newton converges in a few steps
+        anchor = soup.positions()
         for _ in range(settings.steps):
-            moved, matches, refused = safe_step(soup, matches, settings.weights, settings.length_unit, frozen)
+            moved, matches, refused = safe_step(soup, matches, settings.weights, settings.length_unit, frozen, anchor)
             pruned["degenerate step"] = pruned.get("degenerate step", 0) + refused
             steps += 1
             if moved < tolerance:
@@ -70,9 +89,10 @@ def snap(soup: Soup, settings: SnapSettings, active: np.ndarray | None = None,
     clock = time.perf_counter()
     closing = Weights(settings.weights.snap * CLOSING_WEIGHT, settings.weights.ref, settings.weights.perp,
                       settings.weights.cur, settings.weights.right_angle_window_degrees)
+    anchor = soup.positions()
     for _ in range(settings.steps):
         steps += 1
-        moved, matches, refused = safe_step(soup, matches, closing, settings.length_unit, frozen)
+        moved, matches, refused = safe_step(soup, matches, closing, settings.length_unit, frozen, anchor)
         pruned["degenerate step"] += refused
         if moved < tolerance:
             break
@@ -82,8 +102,27 @@ def snap(soup: Soup, settings: SnapSettings, active: np.ndarray | None = None,
     return SnapState(soup, matches, report)
 
 
+def resnap(soup: Soup, matches: Matches, changed: np.ndarray, settings: SnapSettings) -> SnapState:
+    """Snap again after an edit of the polygons ``changed`` (indices), searching only near them.
+
+    Vertices within 2 r_max of a changed polygon are searched and pruned anew; matches elsewhere
+    are kept; polygons without such a vertex do not move.
+    """
+    changed = np.asarray(changed, dtype=np.int64)
+    positions = soup.positions()
+    seeds = np.flatnonzero(np.isin(soup.polygon, changed))
+    active = np.zeros(soup.vertex_count, dtype=bool)
+    if len(seeds):
+        near = cKDTree(positions).query_ball_point(positions[seeds], 2 * settings.r_max, return_sorted=False)
+        active[np.concatenate([np.asarray(n, dtype=np.int64) for n in near])] = True
+    frozen = np.ones(soup.polygon_count, dtype=bool)
+    frozen[soup.polygon[active]] = False
+    return snap(soup, settings, active=active, frozen=frozen, fixed=matches.apart_from(soup, active))
+
+
 def safe_step(soup: Soup, matches: Matches, weights: Weights, length_unit: float,
-              frozen: np.ndarray | None, attempts: int = 8) -> tuple[float, Matches, int]:
+              frozen: np.ndarray | None, anchor: np.ndarray | None = None,
+              attempts: int = 8) -> tuple[float, Matches, int]:
     """A Gauss-Newton step that never leaves a polygon folded or self-intersecting.
 
     Pruning keeps the matches consistent, but real data can still hold a pair of matches that
@@ -95,8 +134,9 @@ def safe_step(soup: Soup, matches: Matches, weights: Weights, length_unit: float
     for _ in range(attempts):
         saved = (soup.origins.copy(), soup.axes1.copy(), soup.axes2.copy(), soup.xy.copy())
         before = soup.positions()
-        moved = gauss_newton_step(soup, matches, weights, length_unit, frozen)
-        broken = [i for i in range(soup.polygon_count) if not _intact(soup, i, saved[3])]
+        moved = gauss_newton_step(soup, matches, weights, length_unit, frozen, anchor)
+        moving = range(soup.polygon_count) if frozen is None else np.flatnonzero(~frozen)
+        broken = [i for i in moving if not _intact(soup, i, saved[3])]
         if not broken:
             return moved, matches, dropped
         displacement = np.linalg.norm(soup.positions() - before, axis=1)
