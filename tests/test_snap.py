@@ -178,3 +178,36 @@ def test_reconstruction_of_a_bare_house_is_closed_and_accurate(kind):
     assert measured["model_to_reference"]["mean"] <= 0.0001
     assert measured["model_to_reference"]["max"] <= 0.0006
     assert measured["reference_to_model"]["mean"] <= 0.0001
+
+
+def test_roof_only_scan_gets_walls_down_to_the_ground():
+    truth = make_building("hip", 1, details=False)
+    scan = simulate_scan(truth, ScanSettings(noise=0.002, scanners="all", seed=1))
+    roofs = scan.normals[:, 2] > 0.3           # what an airborne scanner sees
+    from snapwright.io import PointCloud
+    result = reconstruct(PointCloud(scan.points[roofs], scan.normals[roofs]), ground_z=0.0)
+    assert result.snapping["watertight"] and result.snapping["walls_extruded"] == 4, result.snapping
+    measured = evaluate_against_reference(result.mesh, truth, samples=30_000)
+    assert measured["model_to_reference"]["max"] <= 0.002
+    assert measured["reference_to_model"]["mean"] <= 0.0005
+
+
+def test_too_few_points_for_planes_give_an_lod1_block():
+    rng = np.random.default_rng(3)
+    points = np.column_stack([rng.uniform(0, 10, 25), rng.uniform(0, 6, 25), rng.uniform(0, 4, 25)])
+    from snapwright.io import PointCloud
+    result = reconstruct(PointCloud(points), min_points=50)
+    assert result.polygons == [] and result.snapping["lod1"]
+    counts = edge_use_counts(result.mesh)
+    assert set(counts.values()) == {2}
+    top = result.mesh.vertices[:, 2].max()
+    assert abs(top - np.quantile(points[:, 2], 0.9)) < 1e-9
+
+
+def test_open_ground_and_no_snap_leave_the_model_open():
+    truth = make_building("gable", 0, details=False)
+    scan = simulate_scan(truth, ScanSettings(noise=0.005, scanners="all", seed=0, density=40))
+    open_bottom = reconstruct(scan, open_ground=True)
+    assert not open_bottom.snapping["watertight"] and not open_bottom.snapping["ground_added"]
+    soup = reconstruct(scan, snap=False)
+    assert soup.snapping is None and len(set(soup.mesh.objects)) == len(soup.soup)

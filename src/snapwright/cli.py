@@ -82,7 +82,7 @@ def _reconstruct(args: argparse.Namespace) -> None:
     cloud = read_cloud(args.input, voxel=args.voxel, progress=True)
     result = reconstruct(cloud, debug_dir=args.debug_dir, snap=not args.no_snap, open_ground=args.open_ground,
                          **params)
-    if not result.polygons:
+    if not result.mesh.faces:
         raise SnapwrightError("no planar polygon was found; check the scale parameters with --debug-dir", args.input)
     write_mesh(result.mesh, args.output)
     report = result.report()
@@ -94,7 +94,8 @@ def _reconstruct(args: argparse.Namespace) -> None:
     closed = ""
     if report["snapped"]:
         snapping = report["snapping"]
-        closed = (", watertight" if snapping["watertight"] else
+        closed = (", an LoD1 block (too few planes for more)" if snapping["lod1"] else
+                  ", watertight" if snapping["watertight"] else
                   f", not closed: {snapping['boundary_edges']} boundary / {snapping['nonmanifold_edges']} "
                   "non-manifold edges")
     print(f"{args.output}: {report['polygons']} polygons ({report['faces']} faces, {report['vertices']} vertices) "

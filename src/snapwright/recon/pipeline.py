@@ -26,6 +26,7 @@ from snapwright.recon.normals import estimate_normals
 from snapwright.recon.ransac import RansacSettings, segment_planes
 from snapwright.recon.straighten import StraightenSettings, straighten_ring
 from snapwright.snap import SnapSettings, Weights, snap_polygons
+from snapwright.snap.lod1 import lod1_block
 
 
 @dataclass(frozen=True)
@@ -205,6 +206,14 @@ def reconstruct(cloud: PointCloud, debug_dir: str | os.PathLike | None = None, *
             open_ground=settings.open_ground, ground_z=settings.ground_z, points=points,
             point_segments=labels, noise=_noise(points, labels, planes))
         model, mesh, snapping = snapped.polygons, snapped.mesh, snapped.report
+        snapping["lod1"] = False
+        lap("snapping")
+    elif settings.snap:
+        block = lod1_block(points, resolved["d_max"], settings.ground_z)
+        if block is not None:
+            mesh = block
+            snapping = {"lod1": True, "watertight": True, "faces": len(block.faces),
+                        "boundary_edges": 0, "nonmanifold_edges": 0}
         lap("snapping")
     seconds["total"] = sum(seconds.values())
     return Reconstruction(model, polygons, mesh, labels, planes, seconds, resolved, snapping)

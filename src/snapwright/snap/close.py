@@ -14,8 +14,11 @@ import numpy as np
 from scipy.optimize import minimize_scalar
 from scipy.stats import norm
 
+import shapely
+
 from snapwright.geometry import convex_pieces
 from snapwright.io.mesh import PolygonMesh
+from snapwright.snap.extrude import close_down
 from snapwright.snap.search import Matches
 from snapwright.snap.soup import Soup
 
@@ -25,6 +28,7 @@ class ClosedModel:
     mesh: PolygonMesh
     ground_added: bool
     ground_z: float | None
+    walls_added: int = 0      # walls extruded down from open roof edges
 
 
 def _clusters(vertex_count: int, pairs: np.ndarray) -> np.ndarray:
@@ -84,10 +88,11 @@ def close_mesh(soup: Soup, matches: Matches, open_ground: bool = False, ground_z
                point_segments: np.ndarray | None = None, noise: float = 0.0) -> ClosedModel:
     """The snapped soup as one welded mesh, closed at the bottom unless ``open_ground``.
 
-    The ground face is the lowest boundary loop whose vertices lie within ``ground_band`` in
-    height. Its height is ``ground_z`` if given, else where the points of the polygons around it
-    end (:func:`ground_height`, with ``points``, their segments and the ``noise`` level), else the
-    loop's mean height.
+    The ground height is ``ground_z`` if given; else, where a boundary loop runs level within
+    ``ground_band`` at the bottom (the walls' lower ends), where the points of the polygons
+    around it end (:func:`ground_height`); else (an airborne scan: no walls reach down) the
+    lowest points. Open loops that outline the building from above are closed down to it
+    (:func:`snapwright.snap.extrude.close_down`).
     """
     vertices, rings_per_polygon = weld_soup(soup, matches)
     faces, groups, objects = [], [], []
@@ -101,23 +106,41 @@ def close_mesh(soup: Soup, matches: Matches, open_ground: bool = False, ground_z
             groups.append(group)
             objects.append(f"polygon_{polygon}")
     mesh = PolygonMesh(vertices, faces, groups, objects)
-    if open_ground:
+    if open_ground or not faces:
         return ClosedModel(mesh, False, None)
-    loop = lowest_boundary_loop(mesh, ground_band)
-    if loop is None:
+    loops = [loop for loop in boundary_loops(mesh) if _outlines_building(mesh, loop)]
+    if not loops:
         return ClosedModel(mesh, False, None)
-    height = float(np.mean(vertices[loop, 2]))
-    if ground_z is not None:
-        height = float(ground_z)
-    elif points is not None and point_segments is not None:
-        around = {int(soup.segments[int(o.split("_")[1])]) for f, o in zip(faces, objects)
-                  if len(set(f.tolist()) & set(loop.tolist())) >= 2}
-        z = points[np.isin(point_segments, list(around - {-1})), 2]
-        height = ground_height(z, height, noise)
-    vertices = vertices.copy()
-    vertices[loop, 2] = height
-    return ClosedModel(PolygonMesh(vertices, faces + [np.asarray(loop[::-1])], groups + ["ground"],
-                                   objects + ["ground"]), True, height)
+    height = ground_z
+    if height is None:
+        level = lowest_boundary_loop(mesh, ground_band)
+        if level is not None and points is not None and point_segments is not None:
+            around = {int(soup.segments[int(o.split("_")[1])]) for f, o in zip(faces, objects)
+                      if len(set(f.tolist()) & set(level.tolist())) >= 2}
+            z = points[np.isin(point_segments, list(around - {-1})), 2]
+            height = ground_height(z, float(np.mean(vertices[level, 2])), noise)
+        elif level is not None:
+            height = float(np.mean(vertices[level, 2]))
+        elif points is not None and len(points):
+            height = float(np.quantile(points[:, 2], AIRBORNE_GROUND_QUANTILE))
+        else:
+            height = float(vertices[:, 2].min())
+    closed, walls, grounds = close_down(mesh, loops, float(height), ground_band)
+    return ClosedModel(closed, grounds > 0, float(height), walls)
+
+
+# Loops smaller than this share of the building's outline area (seen from above) are cracks
+# left between polygons, not the building's open outline: they are left as they are.
+OUTLINE_SHARE = 0.05
+# Airborne scans: the ground is taken at this quantile of the points' heights.
+AIRBORNE_GROUND_QUANTILE = 0.001
+
+
+def _outlines_building(mesh: PolygonMesh, loop: np.ndarray) -> bool:
+    xy = mesh.vertices[loop, :2]
+    area = abs(0.5 * (np.dot(xy[:, 0], np.roll(xy[:, 1], -1)) - np.dot(np.roll(xy[:, 0], -1), xy[:, 1])))
+    hull = shapely.MultiPoint(mesh.vertices[:, :2]).convex_hull.area
+    return hull > 0 and area >= OUTLINE_SHARE * hull and shapely.Polygon(xy).is_valid
 
 
 def _faces_of(soup: Soup, polygon: int, vertices: np.ndarray, rings: list[list[int]]) -> list[np.ndarray]:
@@ -163,12 +186,13 @@ def lowest_boundary_loop(mesh: PolygonMesh, band: float) -> np.ndarray | None:
     """The boundary loop lowest in height whose vertices span at most ``band`` in height and that
     encloses an area seen from above."""
     best, best_z = None, np.inf
+    top = mesh.vertices[:, 2].max()
     for loop in boundary_loops(mesh):
         if len(loop) < 3:
             continue
         z = mesh.vertices[loop, 2]
-        if z.max() - z.min() > band:
-            continue
+        if z.max() - z.min() > band or z.mean() > top - band:
+            continue   # not level, or nothing stands on it (the rim of a flat roof)
         xy = mesh.vertices[loop, :2]
         area = 0.5 * abs(np.dot(xy[:, 0], np.roll(xy[:, 1], -1)) - np.dot(np.roll(xy[:, 0], -1), xy[:, 1]))
         if area > 0 and z.mean() < best_z:

@@ -1,0 +1,149 @@
+"""Closing what no scanner saw: walls down from open roof edges, and the ground face.
+
+Airborne scans see roofs and few walls, and no scan sees under a building. After welding, the
+model's open boundary is a set of loops. Every loop vertex above the ground gets a copy straight
+below it on the ground; every boundary edge gets a vertical wall down to the ground (runs of edges
+that are collinear seen from above make one wall); the copies and the loop vertices already on
+the ground outline the ground face, holes (courtyards) included.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import shapely
+
+from snapwright.geometry import convex_pieces
+from snapwright.io.mesh import PolygonMesh
+
+COLLINEAR_SINE = np.sin(np.radians(2.0))   # boundary edges this close in direction (from above) share a wall
+
+
+def close_down(mesh: PolygonMesh, loops: list[np.ndarray], ground: float, band: float
+               ) -> tuple[PolygonMesh, int, int]:
+    """``mesh`` with walls from every open loop down to height ``ground`` and the ground face.
+
+    Loop vertices within ``band`` above the ground are taken as on it. Returns the new mesh, the
+    number of walls and of ground faces added.
+    """
+    vertices = [mesh.vertices.copy()]
+    count = len(mesh.vertices)
+    bottom: dict[int, int] = {}
+
+    def below(v: int) -> int:
+        nonlocal count
+        if vertices[0][v, 2] - ground <= band:
+            vertices[0][v, 2] = ground
+            return v
+        if v not in bottom:
+            vertices.append(np.array([[vertices[0][v, 0], vertices[0][v, 1], ground]]))
+            bottom[v] = count
+            count += 1
+        return bottom[v]
+
+    walls: list[np.ndarray] = []
+    outlines: list[list[int]] = []
+    for loop in loops:
+        runs = _runs(mesh.vertices, loop, ground + band)
+        outline: list[int] = []
+        for run in runs:
+            first, last = run[0], run[-1]
+            ring = list(reversed(run))
+            for v in (first, last):
+                b = below(v)
+                if b != v:
+                    ring.append(b)
+            if len(set(ring)) >= 3 and not all(mesh.vertices[v, 2] - ground <= band for v in run):
+                walls.append(np.asarray(_dedupe(ring), dtype=np.int64))
+            outline.append(below(first))
+        outlines.append(_dedupe(outline))
+    positions = np.concatenate(vertices)
+    grounds = _ground_faces(positions, [o for o in outlines if len(o) >= 3])
+    faces = list(mesh.faces) + walls + grounds
+    groups = list(mesh.groups) + ["wall"] * len(walls) + ["ground"] * len(grounds)
+    objects = list(mesh.objects) + [f"wall_{k}" for k in range(len(walls))] + ["ground"] * len(grounds)
+    return PolygonMesh(positions, faces, groups, objects), len(walls), len(grounds)
+
+
+def _runs(vertices: np.ndarray, loop: np.ndarray, high: float) -> list[list[int]]:
+    """The loop cut into runs of edges collinear seen from above, each run as its vertices.
+
+    A vertex on the ground (below ``high``) ends a run: a wall's bottom edge must not pass it.
+    """
+    loop = [int(v) for v in loop]
+    n = len(loop)
+    xy = vertices[loop, :2]
+    direction = np.roll(xy, -1, axis=0) - xy
+    length = np.linalg.norm(direction, axis=1)
+
+    def breaks_before(i: int) -> bool:
+        """Does a run end at vertex i (between edge i-1 and edge i)?"""
+        if vertices[loop[i], 2] < high:
+            return True
+        a, b = _previous_real(direction, length, i), _next_real(direction, length, i)
+        if a is None or b is None:
+            return False
+        cross = abs(a[0] * b[1] - a[1] * b[0]) / (np.linalg.norm(a) * np.linalg.norm(b))
+        return bool(cross > COLLINEAR_SINE or a @ b < 0)
+
+    cuts = [i for i in range(n) if breaks_before(i)]
+    if not cuts:
+        cuts = [0]
+    runs = []
+    for k, start in enumerate(cuts):
+        end = cuts[(k + 1) % len(cuts)]
+        steps = (end - start) % n or n
+        runs.append([loop[(start + s) % n] for s in range(steps + 1)])
+    return runs
+
+
+def _previous_real(direction, length, i):
+    n = len(length)
+    for k in range(1, n + 1):
+        j = (i - k) % n
+        if length[j] > 1e-12:
+            return direction[j]
+    return None
+
+
+def _next_real(direction, length, i):
+    n = len(length)
+    for k in range(n):
+        j = (i + k) % n
+        if length[j] > 1e-12:
+            return direction[j]
+    return None
+
+
+def _dedupe(ids: list[int]) -> list[int]:
+    out = [v for k, v in enumerate(ids) if v != ids[k - 1]] if len(ids) > 1 else list(ids)
+    return out
+
+
+def _ground_faces(positions: np.ndarray, outlines: list[list[int]]) -> list[np.ndarray]:
+    """Ground faces (seen from below counter-clockwise) bounded by the outlines, nested ones as holes.
+
+    The outlines run the way the walls above use them, i.e. counter-clockwise from above for an
+    outer boundary; the ground face runs them backwards.
+    """
+    rings = [list(reversed(o)) for o in outlines]
+    # seen from below: mirror y, so that the ground's rings are counter-clockwise (holes clockwise)
+    flat = [positions[r][:, :2] * [1.0, -1.0] for r in rings]
+    shapes = [shapely.Polygon(f) for f in flat]
+    outer = [i for i, s in enumerate(shapes) if s.is_valid and _signed_area(flat[i]) > 0]
+    faces = []
+    for i in outer:
+        holes = [j for j in range(len(rings)) if j != i and _signed_area(flat[j]) < 0
+                 and shapes[i].contains(shapely.Point(flat[j][0]))]
+        if not holes:
+            faces.append(np.asarray(rings[i], dtype=np.int64))
+            continue
+        members = [rings[i]] + [rings[j] for j in holes]
+        ids = np.concatenate([np.asarray(r) for r in members])
+        coords = np.concatenate([flat[i]] + [flat[j] for j in holes])
+        ends = np.cumsum([len(r) for r in members]).tolist()
+        faces.extend(ids[piece] for piece in convex_pieces(coords, ends))
+    return faces
+
+
+def _signed_area(xy: np.ndarray) -> float:
+    return 0.5 * float(np.dot(xy[:, 0], np.roll(xy[:, 1], -1)) - np.dot(np.roll(xy[:, 0], -1), xy[:, 1]))
