@@ -52,13 +52,14 @@ def test_evaluate_needs_exactly_one_reference(tmp_path):
 def test_demo_writes_its_results(tmp_path):
     result = snapwright("demo", "-o", str(tmp_path / "demo"))
     assert result.returncode == 0, result.stderr
-    for name in ("scan.ply", "truth.obj", "soup.obj", "report.json", "debug"):
+    for name in ("scan.ply", "truth.obj", "soup.obj", "model.obj", "report.json", "debug"):
         assert (tmp_path / "demo" / name).exists()
         assert str(tmp_path / "demo" / name) in result.stdout
     report = json.loads((tmp_path / "demo" / "report.json").read_text())
     assert report["scan_vs_truth"]["boundary_edges"] == 0
     assert report["scan_vs_truth"]["points_to_model"]["mean"] < 0.002
-    assert report["polygons"] >= 8 and report["soup_vs_truth"]["model_to_reference"]["mean"] < 0.005
+    assert report["polygons"] >= 8 and report["model_vs_truth"]["model_to_reference"]["mean"] < 0.005
+    assert report["snapped"] and report["snapping"]["ground_added"]
 
 
 @pytest.mark.parametrize("command", ["info", "synth", "evaluate", "demo"])

@@ -26,7 +26,7 @@ def run_demo(folder: Path) -> dict[str, Path]:
     truth = make_building(DEMO_BUILDING, DEMO_SEED)
     cloud = simulate_scan(truth, DEMO_SCAN)
     paths = {"cloud": folder / "scan.ply", "truth": folder / "truth.obj", "soup": folder / "soup.obj",
-             "report": folder / "report.json", "pictures": folder / "debug"}
+             "model": folder / "model.obj", "report": folder / "report.json", "pictures": folder / "debug"}
     write_cloud(cloud, paths["cloud"])
     write_mesh(truth, paths["truth"])
     print(format_summary(str(paths["cloud"]), describe(cloud)))
@@ -35,16 +35,18 @@ def run_demo(folder: Path) -> dict[str, Path]:
     print(f"scan vs truth: mean distance {scan_fit['points_to_model']['mean']:.5f} x diagonal "
           f"({DEMO_SCAN.noise} noise, {DEMO_SCAN.outliers:.1%} outliers)")
     result = reconstruct(cloud, debug_dir=paths["pictures"])
-    soup = soup_to_mesh(result.polygons)
-    write_mesh(soup, paths["soup"])
+    write_mesh(soup_to_mesh(result.soup), paths["soup"])
+    write_mesh(result.mesh, paths["model"])
     report = result.report()
-    report["soup_vs_truth"] = evaluate_against_reference(soup, truth, samples=50_000)
+    report["model_vs_truth"] = evaluate_against_reference(result.mesh, truth, samples=50_000)
     report["scan_vs_truth"] = scan_fit
     paths["report"].write_text(json.dumps(report, indent=2))
-    accuracy = report["soup_vs_truth"]["model_to_reference"]
+    accuracy = report["model_vs_truth"]["model_to_reference"]
+    closed = "watertight" if report["snapping"]["watertight"] else (
+        f"{report['snapping']['boundary_edges']} boundary edges left open")
     print(f"reconstruction: {report['polygons']} polygons from {report['segments']} segments in "
-          f"{report['seconds']['total']:.1f} s; soup to truth mean {accuracy['mean']:.5f}, "
-          f"max {accuracy['max']:.4f} x diagonal (unsnapped: snapping is the next step)")
+          f"{report['seconds']['total']:.1f} s, {closed}; model to truth mean {accuracy['mean']:.5f}, "
+          f"max {accuracy['max']:.4f} x diagonal")
     print("results:")
     for name, path in paths.items():
         print(f"  {name:8s} {path.resolve()}")
