@@ -1,0 +1,61 @@
+"""Issue 4's accuracy acceptance: the whole automatic reconstruction against ground truth.
+
+For every building type and seed: a complete-coverage scan (all scanners) at noise 0.005 x
+diagonal, of the bare volumes (``--details`` adds windows, doors and other openings; ``--holes 3
+--outliers 0.01`` adds occlusion holes and outliers), reconstructed with default parameters and
+measured against the truth: watertight by vertex indices (boundary / non-manifold edges), Metro
+distances relative to the diagonal (model-to-truth mean and max, truth-to-model mean), polygon
+count against the truth's (coplanar edge-connected truth faces count as one), seconds.
+
+    .venv/bin/python bench/accept_snap.py [--seeds 3] [--details] [--holes 3 --outliers 0.01]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from snapwright.evaluate import evaluate_against_reference
+from snapwright.evaluate.faces import truth_regions
+from snapwright.recon import reconstruct
+from snapwright.synth import BUILDING_TYPES, ScanSettings, make_building, simulate_scan
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=3)
+    parser.add_argument("--details", action="store_true", help="windows, doors and other openings")
+    parser.add_argument("--holes", type=int, default=0)
+    parser.add_argument("--outliers", type=float, default=0.0)
+    parser.add_argument("--types", nargs="*", default=sorted(BUILDING_TYPES))
+    args = parser.parse_args()
+    print(f"{'type':10s} seed  closed  mean      max       t2m       polygons  seconds")
+    rows = []
+    for kind in args.types:
+        for seed in range(args.seeds):
+            truth = make_building(kind, seed, details=args.details)
+            scan = simulate_scan(truth, ScanSettings(noise=0.005, scanners="all", seed=seed, holes=args.holes,
+                                                     outliers=args.outliers))
+            start = time.perf_counter()
+            result = reconstruct(scan)
+            seconds = time.perf_counter() - start
+            measured = evaluate_against_reference(result.mesh, truth, samples=50_000)
+            polygons, truth_polygons = len(set(result.mesh.objects)), len(truth_regions(truth)[0])
+            closed = bool(result.snapping and result.snapping["watertight"])
+            row = (kind, seed, closed, measured["model_to_reference"]["mean"], measured["model_to_reference"]["max"],
+                   measured["reference_to_model"]["mean"], polygons, truth_polygons, seconds)
+            rows.append(row)
+            print(f"{kind:10s} {seed:4d}  {'yes' if closed else 'NO ':6s}  {row[3]:.6f}  {row[4]:.6f}  {row[5]:.6f}"
+                  f"  {polygons:3d}/{truth_polygons:<3d}   {seconds:6.2f}", flush=True)
+    closed = [r for r in rows if r[2]]
+    print(f"\nwatertight {len(closed)}/{len(rows)}; over all runs: mean {np.mean([r[3] for r in rows]):.6f}, "
+          f"worst max {max(r[4] for r in rows):.6f}, truth-to-model mean {np.mean([r[5] for r in rows]):.6f}; "
+          f"polygon count equal to the truth's in {sum(r[6] == r[7] for r in rows)}/{len(rows)}, "
+          f"within 1.2 x in {sum(r[6] <= 1.2 * r[7] for r in rows)}/{len(rows)}; "
+          f"median {np.median([r[8] for r in rows]):.2f} s")
+
+
+if __name__ == "__main__":
+    main()
