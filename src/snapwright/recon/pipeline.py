@@ -159,7 +159,9 @@ def reconstruct(cloud: PointCloud, debug_dir: str | os.PathLike | None = None, *
         settings.normal_threshold, seed=settings.seed))
     lap("segmentation")
 
-    planes = [Plane(*_outward(normal, offset, normals[labels == k])) for k, (normal, offset) in enumerate(fitted)]
+    centre = points.mean(axis=0)
+    planes = [Plane(*_outward(normal, offset, normals[labels == k], points[labels == k], centre))
+              for k, (normal, offset) in enumerate(fitted)]
     members = [np.flatnonzero(labels == k) for k in range(len(planes))]
 
     straighten = StraightenSettings(resolved["d_max"], settings.sigma_degrees, settings.lam, settings.mu)
@@ -242,11 +244,23 @@ def _thin_2d(flat: np.ndarray, cell: float) -> np.ndarray:
     return np.sort(first)
 
 
-def _outward(normal: np.ndarray, offset: float, point_normals: np.ndarray) -> tuple[np.ndarray, float]:
-    """The plane with its normal turned to agree with the majority of its points' normals."""
-    if np.sum(np.sign(point_normals @ normal)) < 0:
-        return -normal, -offset
-    return normal, offset
+def _outward(normal: np.ndarray, offset: float, point_normals: np.ndarray, members: np.ndarray,
+             centre: np.ndarray) -> tuple[np.ndarray, float]:
+    """The plane with its normal turned outwards.
+
+    The points' normals decide when nine in ten of them agree. Otherwise (normals that came with
+    the file unoriented, as in many airborne sets) the building's shape does: sloped and flat
+    faces look up, since a face seen from below is rare in scans and none is seen from the air;
+    walls look away from the cloud's centre.
+    """
+    votes = np.sign(point_normals @ normal)
+    if abs(votes.mean()) >= 0.8:
+        flip = votes.mean() < 0
+    elif abs(normal[2]) > 0.2:
+        flip = normal[2] < 0
+    else:
+        flip = (members.mean(axis=0) - centre)[:2] @ normal[:2] < 0
+    return (-normal, -offset) if flip else (normal, offset)
 
 
 def _debug_folder(debug_dir) -> Path | None:

@@ -21,6 +21,7 @@ from snapwright.snap.optimize import Weights
 from snapwright.snap.snapping import SnapSettings, SnapState, snap
 from snapwright.snap.soup import Soup
 
+STRAY_SHARE = 0.05  # a group of connected polygons with less area than this share of the largest is stray
 MERGE_PASSES = 3   # merging can bring further coplanar neighbours into contact; a few passes settle it
 
 __all__ = ["SnapResult", "SnapSettings", "Weights", "snap_polygons", "snap", "Soup"]
@@ -56,6 +57,16 @@ def snap_polygons(polygons: list[PlanarPolygon], settings: SnapSettings, *, open
             state.report["seconds"][stage] += seconds
         state.report["rounds"] += before["rounds"]
         state.report["gauss_newton_steps"] += before["gauss_newton_steps"]
+    stray = stray_polygons(soup, state.matches)
+    if len(stray):
+        # pieces that touch nothing and are small beside the building (a chimney fragment, a patch
+        # of terrace, a plane fitted to a few wall points) cannot be closed: they are left out
+        keep = [p for i, p in enumerate(soup.to_polygons()) if i not in set(stray.tolist())]
+        before = state.report
+        soup = Soup.from_polygons(keep)
+        state = snap(soup, settings)
+        for stage, seconds in before["seconds"].items():
+            state.report["seconds"][stage] += seconds
     closing = time.perf_counter()
     closed = close_mesh(soup, state.matches, open_ground, ground_z, ground_band=settings.r_max,
                         points=points, point_segments=point_segments, noise=noise)
@@ -65,7 +76,30 @@ def snap_polygons(polygons: list[PlanarPolygon], settings: SnapSettings, *, open
     report["seconds"]["closing"] = time.perf_counter() - closing
     report["seconds"]["total"] = time.perf_counter() - clock
     report.update({"merged_coplanar": merged, "ground_added": closed.ground_added,
-                   "walls_extruded": closed.walls_added, "ground_z": closed.ground_z,
+                   "walls_extruded": closed.walls_added, "stray_dropped": int(len(stray)), "ground_z": closed.ground_z,
                    "faces": len(closed.mesh.faces), "boundary_edges": boundary,
                    "nonmanifold_edges": nonmanifold, "watertight": boundary == 0 and nonmanifold == 0})
     return SnapResult(soup.to_polygons(), closed.mesh, state, report)
+
+
+def stray_polygons(soup: Soup, matches) -> np.ndarray:
+    """Polygons in groups (connected by matches) with less than STRAY_SHARE of the largest group's area."""
+    parent = np.arange(soup.polygon_count)
+
+    def root(i: int) -> int:
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    pairs = np.concatenate([soup.polygon[matches.vv], soup.polygon[matches.ve],
+                            np.column_stack([soup.polygon[matches.vf[:, 0]], matches.vf[:, 1]])])
+    for a, b in pairs.tolist():
+        ra, rb = root(a), root(b)
+        if ra != rb:
+            parent[max(ra, rb)] = min(ra, rb)
+    group = np.array([root(i) for i in range(soup.polygon_count)])
+    area = np.array([soup.shape(i).area for i in range(soup.polygon_count)])
+    totals = {g: area[group == g].sum() for g in np.unique(group)}
+    largest = max(totals.values()) if totals else 0.0
+    return np.flatnonzero([totals[g] < STRAY_SHARE * largest for g in group])
