@@ -57,6 +57,15 @@ def snap_polygons(polygons: list[PlanarPolygon], settings: SnapSettings, *, open
             state.report["seconds"][stage] += seconds
         state.report["rounds"] += before["rounds"]
         state.report["gauss_newton_steps"] += before["gauss_newton_steps"]
+    unmatched = unmatched_holes(soup, state.matches)
+    if unmatched:
+        # a hole whose rim touches nothing is a gap in the scan (an occluded patch), not an
+        # opening: an opening has reveals or a recessed pane that its rim snaps to
+        polygons_now = soup.to_polygons()
+        for polygon, hole in sorted(unmatched, reverse=True):
+            del polygons_now[polygon].holes[hole]
+        soup = Soup.from_polygons(polygons_now)
+        state = snap(soup, settings)
     stray = stray_polygons(soup, state.matches)
     if len(stray):
         # pieces that touch nothing and are small beside the building (a chimney fragment, a patch
@@ -76,7 +85,8 @@ def snap_polygons(polygons: list[PlanarPolygon], settings: SnapSettings, *, open
     report["seconds"]["closing"] = time.perf_counter() - closing
     report["seconds"]["total"] = time.perf_counter() - clock
     report.update({"merged_coplanar": merged, "ground_added": closed.ground_added,
-                   "walls_extruded": closed.walls_added, "stray_dropped": int(len(stray)), "ground_z": closed.ground_z,
+                   "walls_extruded": closed.walls_added, "stray_dropped": int(len(stray)),
+                   "holes_filled": len(unmatched), "ground_z": closed.ground_z,
                    "faces": len(closed.mesh.faces), "boundary_edges": boundary,
                    "nonmanifold_edges": nonmanifold, "watertight": boundary == 0 and nonmanifold == 0})
     return SnapResult(soup.to_polygons(), closed.mesh, state, report)
@@ -103,3 +113,19 @@ def stray_polygons(soup: Soup, matches) -> np.ndarray:
     totals = {g: area[group == g].sum() for g in np.unique(group)}
     largest = max(totals.values()) if totals else 0.0
     return np.flatnonzero([totals[g] < STRAY_SHARE * largest for g in group])
+
+
+def unmatched_holes(soup: Soup, matches) -> list[tuple[int, int]]:
+    """(polygon, hole number) of every hole none of whose vertices or edges has a match."""
+    touched = np.zeros(soup.vertex_count, dtype=bool)
+    touched[matches.vv.ravel()] = True
+    touched[matches.ve[:, 0]] = True
+    touched[matches.ve[:, 1]] = True
+    touched[soup.succ[matches.ve[:, 1]]] = True
+    touched[matches.vf[:, 0]] = True
+    found = []
+    for polygon in range(soup.polygon_count):
+        for number, ring in enumerate(soup.rings_of(polygon)[1:]):
+            if not touched[ring].any():
+                found.append((polygon, number))
+    return found

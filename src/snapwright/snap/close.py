@@ -121,6 +121,16 @@ def close_mesh(soup: Soup, matches: Matches, open_ground: bool = False, ground_z
             height = ground_height(z, float(np.mean(vertices[level, 2])), noise)
         elif level is not None:
             height = float(np.mean(vertices[level, 2]))
+        elif points is not None and point_segments is not None and np.any(point_segments >= 0):
+            # claimed points only: outliers below the building must not drag the walls down;
+            # where walls were scanned (but their bottom outline is broken by gaps), their lower
+            # end refines the guess
+            claimed = points[point_segments >= 0, 2]
+            height = float(np.quantile(claimed, AIRBORNE_GROUND_QUANTILE))
+            walls = [int(soup.segments[p]) for p in range(soup.polygon_count)
+                     if abs(soup.normals()[p, 2]) < 0.2 and soup.segments[p] >= 0]
+            if walls:
+                height = ground_height(points[np.isin(point_segments, walls), 2], height, noise)
         elif points is not None and len(points):
             height = float(np.quantile(points[:, 2], AIRBORNE_GROUND_QUANTILE))
         else:
