@@ -159,3 +159,14 @@ def test_degenerate_clouds_give_no_polygons_and_no_crash(points):
     result = reconstruct(PointCloud(points))
     assert result.polygons == []
     assert result.report()["points"] == len(points)
+
+
+@pytest.mark.skipif(not CITY3D.exists(), reason="the shared real data set is not mounted on this machine")
+def test_city3d_simple_houses_come_out_closed():
+    # airborne scans: roofs only, walls are extruded; a regression bound on real data
+    # (BENCHMARKS.md lists every file; the rest still leave gaps between roof parts)
+    closed = 0
+    for path in sorted(CITY3D.glob("building_*.ply")):
+        result = reconstruct(read_cloud(path))
+        closed += bool(result.snapping and result.snapping["watertight"])
+    assert closed >= 12
