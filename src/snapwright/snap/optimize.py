@@ -1,7 +1,8 @@
 """Snapping optimization (thesis section 5.5.2): Gauss-Newton over rigid polygon motions and 2D vertices.
 
 Unknowns per polygon i: an instantaneous motion (c_i, cbar_i), under which a point x of the
-polygon's frame moves by cbar_i + c_i x x; per vertex: a 2D displacement in its polygon's frame.
+polygon's frame moves by cbar_i + c_i x (x - o_i), o_i the frame's origin; per vertex: a 2D
+displacement in its polygon's frame.
 Energy (squared residuals, distances in units of ``length_unit``):
 
     lambda_snap E_snap    matched vertex-vertex / vertex-edge / vertex-face distances
@@ -68,7 +69,9 @@ class _System:
         """Add ``matrix`` (B, m, 3) times the Jacobian of the positions of ``vertices`` (B,)."""
         soup = self.soup
         polygon = soup.polygon[vertices]
-        x = self.positions[vertices]
+        # the motion of polygon i turns about its own origin o_i: lever arms stay short even in
+        # georeferenced coordinates, which keeps the linearization close to the rigid update
+        x = self.positions[vertices] - soup.origins[polygon]
         # d(c x x)/dc = -[x]_x
         skew = np.zeros((len(x), 3, 3))
         skew[:, 0, 1], skew[:, 0, 2], skew[:, 1, 2] = -x[:, 2], x[:, 1], -x[:, 0]
@@ -152,7 +155,7 @@ def gauss_newton_step(soup: Soup, matches: Matches, weights: Weights, length_uni
         w = s_snap * scale
         rows = system.new_rows((w * (np.einsum("ij,ij->i", n, positions[v] - soup.origins[face])))[:, None])
         system.point(rows, w * n[:, None, :], v)
-        system.entries(rows, 6 * face[:, None] + np.arange(3), w * np.cross(n, positions[v]))
+        system.entries(rows, 6 * face[:, None] + np.arange(3), w * np.cross(n, positions[v] - soup.origins[face]))
         system.entries(rows, 6 * face[:, None] + 3 + np.arange(3), -w * n)
 
     held = np.flatnonzero(np.isfinite(soup.reference[soup.polygon, 0]) & moving)
@@ -224,7 +227,7 @@ def apply_motion(soup: Soup, delta: np.ndarray, before: np.ndarray) -> float:
     for index in np.flatnonzero(np.any(motion != 0, axis=1)):
         c, cbar = motion[index, :3], motion[index, 3:]
         rotation, translation = helical_motion(c, cbar)
-        soup.origins[index] = rotation @ soup.origins[index] + translation
+        soup.origins[index] = soup.origins[index] + translation   # the turn is about the origin itself
         soup.axes1[index] = rotation @ soup.axes1[index]
         soup.axes2[index] = rotation @ soup.axes2[index]
         # re-orthonormalize against round-off accumulating over many iterations
