@@ -12,7 +12,7 @@ import shapely
 
 from snapwright.model import PlanarPolygon, Plane
 from snapwright.snap.search import Matches
-from snapwright.snap.soup import Soup
+from snapwright.snap.soup import Soup, cross
 
 # Planes this close in angle, whose vertices also lie within the offset tolerance of each other's
 # planes, are one face cut in two by the segmentation (a small tilt is what RANSAC gives a
@@ -41,12 +41,12 @@ def coplanar_groups(soup: Soup, matches: Matches, offset_tolerance: float) -> li
     # pieces of one face that overlap instead of touching (the segmentation cut the face badly)
     for i in range(soup.polygon_count):
         for j in range(i + 1, soup.polygon_count):
-            if (i, j) not in candidates and np.linalg.norm(np.cross(normals[i], normals[j])) <= MERGE_SINE:
+            if (i, j) not in candidates and np.linalg.norm(cross(normals[i], normals[j])) <= MERGE_SINE:
                 if soup.shape(i).intersects(shapely.Polygon(soup.to_frame(i, positions[soup.rings_of(j)[0]]))):
                     candidates.add((i, j))
                     ties[(i, j)] = 2
     for (i, j), count in ties.items():
-        if count < 2 or np.linalg.norm(np.cross(normals[i], normals[j])) > MERGE_SINE:
+        if count < 2 or np.linalg.norm(cross(normals[i], normals[j])) > MERGE_SINE:
             continue
         if normals[i] @ normals[j] < 0:
             continue   # the two sides of a thin wall are parallel, not one face

@@ -25,7 +25,7 @@ import scipy.sparse as sp
 from scipy.sparse.linalg import spsolve
 
 from snapwright.snap.search import Matches
-from snapwright.snap.soup import Soup
+from snapwright.snap.soup import Soup, cross
 
 
 @dataclass(frozen=True)
@@ -155,7 +155,7 @@ def gauss_newton_step(soup: Soup, matches: Matches, weights: Weights, length_uni
         w = s_snap * scale
         rows = system.new_rows((w * (np.einsum("ij,ij->i", n, positions[v] - soup.origins[face])))[:, None])
         system.point(rows, w * n[:, None, :], v)
-        system.entries(rows, 6 * face[:, None] + np.arange(3), w * np.cross(n, positions[v] - soup.origins[face]))
+        system.entries(rows, 6 * face[:, None] + np.arange(3), w * cross(n, positions[v] - soup.origins[face]))
         system.entries(rows, 6 * face[:, None] + 3 + np.arange(3), -w * n)
 
     held = np.flatnonzero(np.isfinite(soup.reference[soup.polygon, 0]) & moving)
@@ -180,8 +180,8 @@ def gauss_newton_step(soup: Soup, matches: Matches, weights: Weights, length_uni
         if len(pairs):
             i, j = pairs[:, 0], pairs[:, 1]
             rows = system.new_rows((s_perp * cosine)[:, None])
-            system.entries(rows, 6 * i[:, None] + np.arange(3), s_perp * np.cross(normals[i], normals[j]))
-            system.entries(rows, 6 * j[:, None] + np.arange(3), s_perp * np.cross(normals[j], normals[i]))
+            system.entries(rows, 6 * i[:, None] + np.arange(3), s_perp * cross(normals[i], normals[j]))
+            system.entries(rows, 6 * j[:, None] + np.arange(3), s_perp * cross(normals[j], normals[i]))
 
     a, b = everyone, soup.succ[everyone]
     c = soup.succ[b]
@@ -249,7 +249,7 @@ def helical_motion(c: np.ndarray, cbar: np.ndarray) -> tuple[np.ndarray, np.ndar
     if angle < 1e-12:
         return np.eye(3), cbar.copy()
     axis = c / angle
-    point = np.cross(c, cbar) / angle ** 2
+    point = cross(c, cbar) / angle ** 2
     pitch = float(c @ cbar) / angle ** 2
     k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
     rotation = np.eye(3) + np.sin(angle) * k + (1 - np.cos(angle)) * (k @ k)

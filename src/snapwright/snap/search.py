@@ -17,7 +17,7 @@ import numpy as np
 import shapely
 from scipy.spatial import cKDTree
 
-from snapwright.snap.soup import Soup
+from snapwright.snap.soup import Soup, cross
 
 PARALLEL_SINE = np.sin(np.radians(2.0))   # planes closer than this in angle have no stable intersection line
 
@@ -113,11 +113,11 @@ def intersection_lines(soup: Soup, first: np.ndarray, second: np.ndarray) -> tup
     normals, offsets = soup.normals(), soup.offsets()
     n1, n2 = normals[first], normals[second]
     d1, d2 = offsets[first], offsets[second]
-    t = np.cross(n1, n2)
+    t = cross(n1, n2)
     sine = np.linalg.norm(t, axis=1)
     parallel = sine < PARALLEL_SINE
     safe = np.where(parallel, 1.0, sine)
-    points = (d1[:, None] * np.cross(n2, t) + d2[:, None] * np.cross(t, n1)) / (safe ** 2)[:, None]
+    points = (d1[:, None] * cross(n2, t) + d2[:, None] * cross(t, n1)) / (safe ** 2)[:, None]
     directions = t / safe[:, None]
     points[parallel] = np.nan
     directions[parallel] = np.nan
@@ -125,7 +125,7 @@ def intersection_lines(soup: Soup, first: np.ndarray, second: np.ndarray) -> tup
 
 
 def _line_distance(points: np.ndarray, line_points: np.ndarray, line_directions: np.ndarray) -> np.ndarray:
-    return np.linalg.norm(np.cross(points - line_points, line_directions), axis=1)
+    return np.linalg.norm(cross(points - line_points, line_directions), axis=1)
 
 
 def _plane_distance(soup: Soup, polygons: np.ndarray, points: np.ndarray) -> np.ndarray:

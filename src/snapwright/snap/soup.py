@@ -17,6 +17,15 @@ import shapely
 from snapwright.model import PlanarPolygon, Plane
 
 
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b over the last axis; numpy's own cross costs more in overhead than in arithmetic
+    for the small arrays the optimizer builds thousands of times."""
+    a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+    return np.stack([a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
+                     a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
+                     a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]], axis=-1)
+
+
 @dataclass
 class Soup:
     origins: np.ndarray       # (P, 3)
@@ -81,7 +90,7 @@ class Soup:
         return len(self.xy)
 
     def normals(self) -> np.ndarray:
-        return np.cross(self.axes1, self.axes2)
+        return cross(self.axes1, self.axes2)
 
     def offsets(self) -> np.ndarray:
         return np.einsum("ij,ij->i", self.normals(), self.origins)
