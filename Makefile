@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: setup demo test bench accept clean
+.PHONY: setup demo test bench accept bench-peer clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -30,6 +30,21 @@ accept: $(STAMP)
 	$(PY) bench/accept_reconstruct.py --seeds 3
 	$(PY) bench/accept_snap.py --seeds 3
 	$(PY) bench/accept_snap.py --seeds 3 --holes 3 --outliers 0.01
+
+# Side by side with PolyFit (CGAL): the peer is built once into bench/out (see bench/bench_peer.py).
+PEER_SRC      ?= $(firstword $(wildcard ../shared/peers/polyfit /work/shared/peers/polyfit))
+PEER_DEBS     := libcgal-dev libglpk-dev libeigen3-dev cmake g++
+POLYFIT_BUILD := bench/out/polyfit-build
+POLYFIT       := $(POLYFIT_BUILD)/polyfit_cli
+SUDO          ?= $(shell [ "$$(id -u)" = 0 ] || echo sudo)
+
+$(POLYFIT):
+	dpkg -s $(PEER_DEBS) >/dev/null 2>&1 || { $(SUDO) apt-get update && $(SUDO) apt-get install -y $(PEER_DEBS); }
+	$(PEER_SRC)/build.sh $(CURDIR)/$(POLYFIT_BUILD)
+
+# e.g. make bench-peer ARGS="--seeds 1 --no-details --skip-real --timeout 120"
+bench-peer: $(STAMP) $(POLYFIT)
+	$(PY) bench/bench_peer.py --polyfit $(POLYFIT) $(ARGS)
 
 clean:
 	rm -rf $(VENV) demo-output bench/out

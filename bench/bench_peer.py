@@ -55,7 +55,9 @@ OUT = ROOT / "bench" / "out"
 DEFAULT_POLYFIT = OUT / "polyfit-build" / "polyfit_cli"
 PEER_SOURCE = "/work/shared/peers/polyfit"
 METHODS = ("snapwright", "polyfit", "polyfit+ground")
-REFERENCE = "polyfit+ground"      # the ratios divide Snapwright's figures by this one's
+PEERS = ("polyfit+ground", "polyfit")   # the ratios divide Snapwright's figures by each of these
+RATIOS = {"seconds": "time", "model_to_ref_mean": "mean model-to-reference",
+          "ref_to_model_mean": "mean reference-to-model", "polygons": "polygon count"}
 
 
 def shared_data() -> Path:
@@ -74,11 +76,11 @@ def snapwright_command() -> Path:
 # clouds
 
 
-def synthetic_clouds(types: list[str], seeds: int, holes: int, outliers: float):
+def synthetic_clouds(types: list[str], seeds: int, holes: int, outliers: float, details: bool = True):
     """(name, cloud, truth) for every type and seed, scanned as in bench/accept_reconstruct.py."""
     for kind in types:
         for seed in range(seeds):
-            truth = make_building(kind, seed)
+            truth = make_building(kind, seed, details=details)
             scan = simulate_scan(truth, ScanSettings(noise=0.005, scanners="all", seed=seed, holes=holes,
                                                      outliers=outliers))
             yield f"{kind} s{seed}", scan, truth
@@ -190,6 +192,7 @@ def print_cloud(entry: dict) -> None:
                   f"{str(r['boundary_edges']) + '/' + str(r['nonmanifold_edges']):>12s} {r['polygons']:8d}")
         else:
             print(f"  {method:15s} {'no':>3s} {r['seconds']:8.2f}  {r['error']}"[:150])
+    sys.stdout.flush()   # one cloud at a time, also when the output goes to a file
 
 
 def geometric_mean(values: list[float]) -> float | None:
@@ -198,17 +201,19 @@ def geometric_mean(values: list[float]) -> float | None:
 
 
 def summarise(entries: list[dict]) -> dict:
-    """Success rates of every method; Snapwright / PolyFit-with-ground ratios where both succeeded."""
-    both = [e["results"] for e in entries if e["results"]["snapwright"]["ok"] and e["results"][REFERENCE]["ok"]]
-    ratio = lambda key: geometric_mean([r["snapwright"][key] / r[REFERENCE][key] for r in both  # noqa: E731
-                                        if r[REFERENCE][key] > 0])
+    """Success rates of every method; Snapwright / peer ratios (geometric mean) where both succeeded."""
+    def ratios(peer: str) -> dict:
+        both = [e["results"] for e in entries if e["results"]["snapwright"]["ok"] and e["results"][peer]["ok"]]
+        return {"clouds": len(both),
+                **{key: geometric_mean([r["snapwright"][key] / r[peer][key] for r in both if r[peer][key] > 0])
+                   for key in RATIOS}}
+
     return {"clouds": len(entries),
             "success": {m: sum(e["results"][m]["ok"] for e in entries) for m in METHODS},
             "watertight": {m: sum(e["results"][m].get("watertight", False) for e in entries) for m in METHODS},
             "snapwright_snapped": sum(bool((e["results"]["snapwright"]["tool_report"] or {}).get("snapped"))
                                       for e in entries),
-            "both_succeeded": len(both),
-            "ratios": {key: ratio(key) for key in ("seconds", "model_to_ref_mean", "ref_to_model_mean", "polygons")}}
+            "ratios": {peer: ratios(peer) for peer in PEERS}}
 
 
 def print_summary(title: str, s: dict) -> None:
@@ -220,12 +225,12 @@ def print_summary(title: str, s: dict) -> None:
         print(f"  {m:15s} success {s['success'][m]:3d}/{n} ({s['success'][m] / n:4.0%}), "
               f"watertight {s['watertight'][m]:3d}/{n}")
     print(f"  Snapwright's report says snapped on {s['snapwright_snapped']}/{n}")
-    print(f"  Snapwright / {REFERENCE} (geometric mean over the {s['both_succeeded']} clouds both reconstructed):")
-    names = {"seconds": "time", "model_to_ref_mean": "mean model-to-reference",
-             "ref_to_model_mean": "mean reference-to-model", "polygons": "polygon count"}
-    for key, name in names.items():
-        value = s["ratios"][key]
-        print(f"    {name:26s} {'n/a' if value is None else f'{value:.3g}'}")
+    print("  Snapwright / peer, geometric mean over the clouds both reconstructed:")
+    print(f"    {'':26s} " + " ".join(f"{peer:>15s}" for peer in PEERS))
+    print(f"    {'clouds':26s} " + " ".join(f"{s['ratios'][peer]['clouds']:15d}" for peer in PEERS))
+    for key, name in RATIOS.items():
+        cells = [s["ratios"][peer][key] for peer in PEERS]
+        print(f"    {name:26s} " + " ".join(f"{'n/a' if v is None else f'{v:.3g}':>15s}" for v in cells))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -239,6 +244,7 @@ def main() -> None:
     parser.add_argument("--holes", type=int, default=0, help="occlusion holes per synthetic scan (default 0)")
     parser.add_argument("--outliers", type=float, default=0.0, help="outlier fraction of synthetic scans (default 0)")
     parser.add_argument("--skip-real", action="store_true", help="leave out the real city3d clouds")
+    parser.add_argument("--no-details", action="store_true", help="bare volumes: no windows, doors or openings")
     parser.add_argument("--polyfit", type=Path, default=DEFAULT_POLYFIT, help=f"polyfit_cli (default {DEFAULT_POLYFIT})")
     parser.add_argument("--timeout", type=float, default=300.0, help="seconds per program and cloud (default 300)")
     parser.add_argument("--samples", type=int, default=100_000, help="surface samples per direction (default 100000)")
@@ -259,7 +265,7 @@ def main() -> None:
     work = Path(tempfile.mkdtemp(prefix="peer-", dir=OUT))
     print(f"machine: {platform.machine()}, {platform.system()}, {os.cpu_count()} cores, "
           f"python {platform.python_version()}; distances relative to the reference's diagonal")
-    sources = list(synthetic_clouds(args.types, args.seeds, args.holes, args.outliers))
+    sources = list(synthetic_clouds(args.types, args.seeds, args.holes, args.outliers, not args.no_details))
     sources = [(n, c, t, "synthetic") for n, c, t in sources]
     if not args.skip_real:
         sources += [(n, c, t, "real") for n, c, t in real_clouds()]

@@ -48,7 +48,7 @@ class ReconstructParams:
     lam: float = 0.1
     mu: float = 0.1
     seed: int = 0
-    r_max: float | None = None              # snapping: largest gap closed; default max(0.04 D, 3 s)
+    r_max: float | None = None              # snapping: largest gap closed; default max(0.04 D, 5 s)
     lambda_snap: float = 1.0
     lambda_ref: float = 0.5
     lambda_perp: float = 0.01
@@ -72,7 +72,7 @@ class ReconstructParams:
         "lam": "straightening: weight keeping normals near their PCA start (lambda)",
         "mu": "straightening: weight keeping vertices near their start (mu)",
         "seed": "random seed (RANSAC, LMedS): the same seed gives the same result",
-        "r_max": "snapping: the largest gap between polygons that is closed (default max(0.04 x diagonal, 3 x spacing): sparse outlines stand about two spacings apart)",
+        "r_max": "snapping: the largest gap between polygons that is closed (default max(0.04 x diagonal, 5 x spacing): sparse outlines stand a few spacings apart)",
         "lambda_snap": "snapping: weight of matched elements' distances",
         "lambda_ref": "snapping: weight keeping polygons on their fitted planes",
         "lambda_perp": "snapping: weight pulling near-right angles (within 20 degrees) to 90 degrees",
@@ -200,7 +200,7 @@ def reconstruct(cloud: PointCloud, debug_dir: str | os.PathLike | None = None, *
         lap("debug pictures")
     model, mesh, snapping = polygons, soup_to_mesh(polygons), None
     if settings.snap and polygons:
-        resolved["r_max"] = settings.r_max or max(0.04 * diagonal, 3 * spacing)
+        resolved["r_max"] = settings.r_max or max(0.04 * diagonal, 5 * spacing)
         snapped = snap_polygons(
             polygons, SnapSettings(resolved["r_max"], diagonal / LENGTH_UNITS_PER_DIAGONAL,
                                    Weights(settings.lambda_snap, settings.lambda_ref, settings.lambda_perp,
