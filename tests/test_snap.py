@@ -211,3 +211,25 @@ def test_open_ground_and_no_snap_leave_the_model_open():
     assert not open_bottom.snapping["watertight"] and not open_bottom.snapping["ground_added"]
     soup = reconstruct(scan, snap=False)
     assert soup.snapping is None and len(set(soup.mesh.objects)) == len(soup.soup)
+
+
+def test_resnap_after_moving_a_vertex_recloses_locally_and_leaves_the_rest_alone():
+    diagonal = np.sqrt(4 ** 2 + 3 ** 2 + 2 ** 2)
+    settings = SnapSettings(r_max=0.04 * diagonal, length_unit=diagonal / 30)
+    far_box = [PlanarPolygon(p.plane.__class__(p.plane.normal, p.plane.offset + 50 * p.plane.normal[0]),
+                             p.plane.to_2d(p.plane.to_3d(p.exterior) + [50, 0, 0]), [], p.segment + 10)
+               for p in box_soup(gap=0.08, seed=1)]
+    soup = Soup.from_polygons(box_soup(gap=0.08) + far_box)
+    state = snap(soup, settings)
+    far = np.isin(soup.polygon, np.arange(5, 10))
+    before_far = soup.positions()[far]
+    top = 4                                      # the first box's roof
+    corner = int(np.flatnonzero(soup.polygon == top)[0])
+    soup.xy[corner] += [0.12, -0.1]              # an edit drags a roof corner off its walls
+    from snapwright.snap.snapping import largest_gap, resnap
+    again = resnap(soup, state.matches, np.array([top]), settings)
+    assert np.array_equal(soup.positions()[far], before_far)     # the other building never moved
+    assert largest_gap(soup, again.matches) < 1e-6
+    partners = again.matches.vv[(again.matches.vv == corner).any(axis=1)]
+    assert len(partners) == 2                   # the corner found both walls again
+    assert np.linalg.norm(soup.positions()[partners[:, 0]] - soup.positions()[partners[:, 1]], axis=1).max() < 1e-6
