@@ -89,13 +89,19 @@ class _System:
         delta = np.zeros(self.unknowns)
         if not self.rows:
             return delta
-        jacobian = sp.csr_matrix((np.concatenate(self.vals), (np.concatenate(self.rows), np.concatenate(self.cols))),
-                                 shape=(self.row_count, self.unknowns))
-        residual = np.concatenate(self.residuals)
+        rows, cols, vals = np.concatenate(self.rows), np.concatenate(self.cols), np.concatenate(self.vals)
         columns = np.arange(self.unknowns) if free is None else np.flatnonzero(free)
         if not len(columns):
             return delta
-        jacobian = jacobian[:, columns]
+        if free is not None:
+            # renumber the free unknowns before assembly: slicing a wide sparse matrix costs more
+            number = np.full(self.unknowns, -1)
+            number[columns] = np.arange(len(columns))
+            cols = number[cols]
+            keep = cols >= 0
+            rows, cols, vals = rows[keep], cols[keep], vals[keep]
+        jacobian = sp.csr_matrix((vals, (rows, cols)), shape=(self.row_count, len(columns)))
+        residual = np.concatenate(self.residuals)
         normal = (jacobian.T @ jacobian).tocsc()
         diagonal = normal.diagonal()
         # Levenberg damping: the rotation of a polygon about its own normal, undone by its 2D

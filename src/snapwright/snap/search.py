@@ -185,10 +185,18 @@ def find_matches(soup: Soup, r_max: float, active: np.ndarray | None = None) -> 
     tree = cKDTree(positions)
     involved = None
     if active is not None:
-        # every partner of an active element lies within r_max of it: only their polygons matter
-        near = tree.query_ball_point(positions[active], 2 * r_max, return_sorted=False)
-        reached = np.unique(np.concatenate([np.asarray(n, dtype=np.int64) for n in near])) if len(near) else []
-        involved = np.unique(soup.polygon[np.r_[np.flatnonzero(active), reached].astype(np.int64)])
+        # every partner of an active element lies within r_max of it: only polygons whose box
+        # comes that close to the active vertices matter (a box, so that long edges count)
+        lo = np.full((soup.polygon_count, 3), np.inf)
+        hi = np.full((soup.polygon_count, 3), -np.inf)
+        np.minimum.at(lo, soup.polygon, positions)
+        np.maximum.at(hi, soup.polygon, positions)
+        reach = positions[active]
+        if len(reach):
+            low, high = reach.min(axis=0) - 2 * r_max, reach.max(axis=0) + 2 * r_max
+            involved = np.flatnonzero(np.all((hi >= low) & (lo <= high), axis=1))
+        else:
+            involved = np.zeros(0, np.int64)
     radii = search_radii(soup, positions, r_max, tree, involved)
     vv = _vertex_vertex(soup, positions, radii, r_max, tree, active)
     ve = _vertex_edge(soup, positions, radii, r_max, active, involved)
@@ -210,21 +218,24 @@ def _vertex_vertex(soup, positions, radii, r_max, tree, active) -> np.ndarray:
     return pairs[ok]
 
 
-def _edge_samples(soup: Soup, positions: np.ndarray, spacing: float) -> tuple[np.ndarray, np.ndarray]:
-    """Points along every edge no further than ``spacing`` apart, and the edge of each."""
-    start, end = positions, positions[soup.succ]
+def _edge_samples(soup: Soup, positions: np.ndarray, spacing: float,
+                  edges: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Points along every edge (or those given) no further than ``spacing`` apart, and the edge of each."""
+    edges = np.arange(soup.vertex_count) if edges is None else edges
+    start, end = positions[edges], positions[soup.succ[edges]]
     counts = np.maximum(1, np.ceil(np.linalg.norm(end - start, axis=1) / spacing).astype(np.int64)) + 1
-    edge = np.repeat(np.arange(len(start)), counts)
+    local = np.repeat(np.arange(len(start)), counts)
     first = np.repeat(np.cumsum(counts) - counts, counts)
-    t = (np.arange(len(edge)) - first) / (counts[edge] - 1)
-    return start[edge] + t[:, None] * (end[edge] - start[edge]), edge
+    t = (np.arange(len(local)) - first) / (counts[local] - 1)
+    return start[local] + t[:, None] * (end[local] - start[local]), edges[local]
 
 
 def _vertex_edge(soup, positions, radii, r_max, active, involved=None) -> np.ndarray:
     if soup.vertex_count == 0:
         return np.zeros((0, 2), np.int64)
-    samples, sample_edge = _edge_samples(soup, positions, r_max)
-    queried = np.arange(soup.vertex_count) if involved is None else np.flatnonzero(np.isin(soup.polygon, involved))
+    edges = None if involved is None else np.flatnonzero(np.isin(soup.polygon, involved))
+    samples, sample_edge = _edge_samples(soup, positions, r_max, edges)
+    queried = np.arange(soup.vertex_count) if involved is None else edges
     # a point within r_max of a segment lies within r_max + spacing / 2 of one of its samples
     hits = cKDTree(samples).query_ball_point(positions[queried], 1.5 * r_max, return_sorted=False)
     vertex = np.repeat(queried, [len(h) for h in hits])
