@@ -233,3 +233,21 @@ def test_resnap_after_moving_a_vertex_recloses_locally_and_leaves_the_rest_alone
     partners = again.matches.vv[(again.matches.vv == corner).any(axis=1)]
     assert len(partners) == 2                   # the corner found both walls again
     assert np.linalg.norm(soup.positions()[partners[:, 0]] - soup.positions()[partners[:, 1]], axis=1).max() < 1e-6
+
+
+@pytest.mark.parametrize("extension", [".obj", ".ply"])
+def test_written_model_is_watertight_by_its_indices(tmp_path, extension):
+    import json
+    import subprocess
+    import sys
+    from snapwright.io import read_mesh
+    cloud, model, report = tmp_path / "scan.ply", tmp_path / f"model{extension}", tmp_path / "report.json"
+    run = lambda *args: subprocess.run([sys.executable, "-m", "snapwright.cli", *args], capture_output=True, text=True)
+    assert run("synth", "hip", "--no-details", "--scanners", "all", "--density", "80", "-o", str(cloud)).returncode == 0
+    done = run("reconstruct", str(cloud), "-o", str(model), "--report", str(report))
+    assert done.returncode == 0 and "watertight" in done.stdout, done.stdout + done.stderr
+    assert set(edge_use_counts(read_mesh(model)).values()) == {2}      # no welding needed to close it
+    snapping = json.loads(report.read_text())["snapping"]
+    for key in ("matches", "pruned", "rounds", "gauss_newton_steps", "largest_gap", "boundary_edges"):
+        assert key in snapping
+    assert {"search", "pruning", "optimization"} <= set(snapping["seconds"])
