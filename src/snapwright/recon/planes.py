@@ -15,7 +15,7 @@ from scipy import ndimage
 from snapwright.geometry import plane_frame
 
 TRIALS = 200
-SAMPLE_LIMIT = 5_000
+SAMPLE_LIMIT = 2_000
 BAND = 3.0      # inliers within BAND robust standard deviations
 REFITS = 5
 CELL_POINTS = 16   # points per cell of the parallel-structure test
