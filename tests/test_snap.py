@@ -251,3 +251,16 @@ def test_written_model_is_watertight_by_its_indices(tmp_path, extension):
     for key in ("matches", "pruned", "rounds", "gauss_newton_steps", "largest_gap", "boundary_edges"):
         assert key in snapping
     assert {"search", "pruning", "optimization"} <= set(snapping["seconds"])
+
+
+def test_absurd_snapping_parameters_are_refused_or_survived():
+    from snapwright.errors import SnapwrightError
+    scan = simulate_scan(make_building("gable", 0, details=False), ScanSettings(scanners="all", density=40))
+    for bad in (dict(r_max=-1.0), dict(lambda_snap=0.0), dict(ground_z=float("nan"))):
+        with pytest.raises(SnapwrightError):
+            reconstruct(scan, **bad)
+    tiny = reconstruct(scan, r_max=1e-9)          # nothing is close enough to match: open, no crash
+    assert not tiny.snapping["watertight"]
+    huge = reconstruct(scan, r_max=1e6)           # every vertex a candidate: pruning keeps it sane
+    for polygon in huge.polygons:
+        assert polygon.shape.is_valid

@@ -19,7 +19,8 @@ from scipy.spatial import cKDTree
 
 from snapwright.snap.soup import Soup, cross
 
-PARALLEL_SINE = np.sin(np.radians(2.0))   # planes closer than this in angle have no stable intersection line
+PARALLEL_SINE = np.sin(np.radians(2.0))
+MAX_EDGE_SAMPLES = 256   # per edge: keeps an absurdly small r_max from exhausting memory   # planes closer than this in angle have no stable intersection line
 
 
 @dataclass
@@ -223,7 +224,8 @@ def _edge_samples(soup: Soup, positions: np.ndarray, spacing: float,
     """Points along every edge (or those given) no further than ``spacing`` apart, and the edge of each."""
     edges = np.arange(soup.vertex_count) if edges is None else edges
     start, end = positions[edges], positions[soup.succ[edges]]
-    counts = np.maximum(1, np.ceil(np.linalg.norm(end - start, axis=1) / spacing).astype(np.int64)) + 1
+    steps = np.ceil(np.linalg.norm(end - start, axis=1) / spacing)
+    counts = np.clip(steps, 1, MAX_EDGE_SAMPLES).astype(np.int64) + 1
     local = np.repeat(np.arange(len(start)), counts)
     first = np.repeat(np.cumsum(counts) - counts, counts)
     t = (np.arange(len(local)) - first) / (counts[local] - 1)
@@ -237,7 +239,10 @@ def _vertex_edge(soup, positions, radii, r_max, active, involved=None) -> np.nda
     samples, sample_edge = _edge_samples(soup, positions, r_max, edges)
     queried = np.arange(soup.vertex_count) if involved is None else edges
     # a point within r_max of a segment lies within r_max + spacing / 2 of one of its samples
-    hits = cKDTree(samples).query_ball_point(positions[queried], 1.5 * r_max, return_sorted=False)
+    # (samples are r_max apart, or fewer on very long edges)
+    lengths = np.linalg.norm(positions[soup.succ] - positions, axis=1)
+    spacing = max(r_max, float(lengths.max()) / MAX_EDGE_SAMPLES if len(lengths) else r_max)
+    hits = cKDTree(samples).query_ball_point(positions[queried], r_max + spacing / 2, return_sorted=False)
     vertex = np.repeat(queried, [len(h) for h in hits])
     edge = sample_edge[np.concatenate([np.asarray(h, dtype=np.int64) for h in hits])] if len(vertex) else vertex
     pairs = np.unique(np.column_stack([vertex, edge]), axis=0)
