@@ -264,3 +264,18 @@ def test_absurd_snapping_parameters_are_refused_or_survived():
     huge = reconstruct(scan, r_max=1e6)           # every vertex a candidate: pruning keeps it sane
     for polygon in huge.polygons:
         assert polygon.shape.is_valid
+
+
+def test_a_flat_open_loop_gets_a_cap_and_a_lone_polygon_does_not():
+    from snapwright.io import PolygonMesh
+    from snapwright.snap.close import cap_planar_loops
+    # a box without its top: the flat open loop is capped, closing it
+    v = np.array([(x, y, z) for z in (0, 1) for y in (0, 1) for x in (0, 1)], dtype=np.float64)
+    sides = [[0, 1, 5, 4], [1, 3, 7, 5], [3, 2, 6, 7], [2, 0, 4, 6], [0, 2, 3, 1]]
+    capped, count = cap_planar_loops(PolygonMesh(v, sides), 1e-6)
+    assert count == 1 and set(edge_use_counts(capped).values()) == {2}
+    assert np.allclose(capped.vertices[capped.faces[-1]][:, 2], 1.0)
+    assert newell_normal(capped.vertices[capped.faces[-1]])[2] > 0.99      # facing out, up
+    # a single square is not closed by doubling it
+    alone, count = cap_planar_loops(PolygonMesh(v[:4], [[0, 1, 3, 2]]), 1e-6)
+    assert count == 0 and len(alone.faces) == 1

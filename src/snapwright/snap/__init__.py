@@ -86,7 +86,7 @@ def snap_polygons(polygons: list[PlanarPolygon], settings: SnapSettings, *, open
     report["seconds"]["total"] = time.perf_counter() - clock
     report.update({"merged_coplanar": merged, "ground_added": closed.ground_added,
                    "walls_extruded": closed.walls_added, "stray_dropped": int(len(stray)),
-                   "holes_filled": len(unmatched), "ground_z": closed.ground_z,
+                   "holes_filled": len(unmatched), "caps_added": closed.caps_added, "ground_z": closed.ground_z,
                    "faces": len(closed.mesh.faces), "boundary_edges": boundary,
                    "nonmanifold_edges": nonmanifold, "watertight": boundary == 0 and nonmanifold == 0})
     return SnapResult(soup.to_polygons(), closed.mesh, state, report)

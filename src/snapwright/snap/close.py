@@ -29,6 +29,7 @@ class ClosedModel:
     ground_added: bool
     ground_z: float | None
     walls_added: int = 0      # walls extruded down from open roof edges
+    caps_added: int = 0       # flat open loops closed by a face of their own
 
 
 def _clusters(vertex_count: int, pairs: np.ndarray) -> np.ndarray:
@@ -136,7 +137,50 @@ def close_mesh(soup: Soup, matches: Matches, open_ground: bool = False, ground_z
         else:
             height = float(vertices[:, 2].min())
     closed, walls, grounds = close_down(mesh, loops, float(height), ground_band)
-    return ClosedModel(closed, grounds > 0, float(height), walls)
+    closed, caps = cap_planar_loops(closed, ground_band / 10)
+    return ClosedModel(closed, grounds > 0, float(height), walls, caps)
+
+
+def _outline_of_one_face(mesh: PolygonMesh, loop: np.ndarray) -> bool:
+    """Is ``loop`` the whole outline of a single face (an isolated polygon, which a cap would
+    only double, not close)?"""
+    edges = {(int(a), int(b)) for a, b in zip(loop, np.roll(loop, -1))}
+    for face in mesh.faces:
+        own = {(int(a), int(b)) for a, b in zip(face, np.roll(face, -1))}
+        if edges <= own:
+            return True
+    return False
+
+
+def cap_planar_loops(mesh: PolygonMesh, flatness: float) -> tuple[PolygonMesh, int]:
+    """Close every open loop that is flat within ``flatness`` with a face of its own.
+
+    What is left open after snapping and closing the bottom is often a face phase 1 never found
+    (the top of a chimney, a small cheek) whose neighbours all met around it: their edges then
+    outline it exactly, and a flat outline is that face.
+    """
+    faces, groups, objects = list(mesh.faces), list(mesh.groups), list(mesh.objects)
+    caps = 0
+    for loop in boundary_loops(mesh):
+        if len(loop) < 3 or len(set(loop.tolist())) < len(loop):
+            continue
+        ring = mesh.vertices[loop]
+        centre = ring.mean(axis=0)
+        normal = np.linalg.svd(ring - centre)[2][-1]
+        if np.abs((ring - centre) @ normal).max() > flatness:
+            continue
+        u = np.cross(normal, [1.0, 0, 0] if abs(normal[0]) < 0.9 else [0, 1.0, 0])
+        u /= np.linalg.norm(u)
+        flat = np.column_stack([(ring - centre) @ u, (ring - centre) @ np.cross(normal, u)])
+        if not shapely.Polygon(flat).is_valid or shapely.Polygon(flat).area <= 0:
+            continue
+        if _outline_of_one_face(mesh, loop):
+            continue
+        faces.append(np.asarray(loop[::-1], dtype=np.int64))   # the neighbours use the loop one way
+        groups.append("cap")
+        objects.append(f"cap_{caps}")
+        caps += 1
+    return PolygonMesh(mesh.vertices, faces, groups, objects), caps
 
 
 # Loops smaller than this share of the building's outline area (seen from above) are cracks
