@@ -169,4 +169,4 @@ def test_city3d_simple_houses_come_out_closed():
     for path in sorted(CITY3D.glob("building_*.ply")):
         result = reconstruct(read_cloud(path))
         closed += bool(result.snapping and result.snapping["watertight"])
-    assert closed >= 12
+    assert closed >= 15
