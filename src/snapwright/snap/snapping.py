@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 
@@ -17,6 +18,7 @@ from snapwright.snap.soup import Soup
 # where more planes meet than a point can satisfy (e.g. four roof faces at an apex), so that
 # welding matched vertices moves them by round-off only.
 CLOSING_WEIGHT = 1e4
+RESNAP_STEPS = 3
 
 
 @dataclass(frozen=True)
@@ -117,7 +119,9 @@ def resnap(soup: Soup, matches: Matches, changed: np.ndarray, settings: SnapSett
         active[np.concatenate([np.asarray(n, dtype=np.int64) for n in near])] = True
     frozen = np.ones(soup.polygon_count, dtype=bool)
     frozen[soup.polygon[active]] = False
-    return snap(soup, settings, active=active, frozen=frozen, fixed=matches.apart_from(soup, active))
+    # an edit moves little: a few steps per round suffice, the next round continues from there
+    local = dataclasses.replace(settings, steps=min(settings.steps, RESNAP_STEPS))
+    return snap(soup, local, active=active, frozen=frozen, fixed=matches.apart_from(soup, active))
 
 
 def safe_step(soup: Soup, matches: Matches, weights: Weights, length_unit: float,
