@@ -65,12 +65,9 @@ def weld(mesh: PolygonMesh, tolerance: float) -> PolygonMesh:
     if len(mesh.vertices) == 0:
         return mesh
     pairs = cKDTree(mesh.vertices).query_pairs(tolerance, output_type="ndarray")
-    parent = np.arange(len(mesh.vertices))
-    for a, b in sorted(map(tuple, pairs)):
-        ra, rb = _root(parent, a), _root(parent, b)
-        parent[max(ra, rb)] = min(ra, rb)
-    roots = np.array([_root(parent, i) for i in range(len(parent))])
-    used, remap = np.unique(roots, return_inverse=True)
+    remap = connected_labels(len(mesh.vertices), pairs)
+    # the first vertex of each group stands for it
+    used = np.unique(remap, return_index=True)[1]
     faces, groups, objects = [], [], []
     for face, group, obj in zip(mesh.faces, mesh.groups, mesh.objects):
         ring = remap[face]
@@ -84,11 +81,34 @@ def weld(mesh: PolygonMesh, tolerance: float) -> PolygonMesh:
     return PolygonMesh(mesh.vertices[used], faces, groups, objects)
 
 
-def _root(parent: np.ndarray, i: int) -> int:
-    while parent[i] != i:
-        parent[i] = parent[parent[i]]
-        i = parent[i]
-    return int(i)
+def connected_labels(count: int, pairs: np.ndarray) -> np.ndarray:
+    """(count,) label 0..C-1 of the connected group of each of ``count`` items joined by ``pairs``
+    (union-find; groups numbered in the order of their smallest member)."""
+    parent = np.arange(count)
+
+    def root(i: int) -> int:
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return int(i)
+
+    for a, b in np.asarray(pairs, dtype=np.int64).reshape(-1, 2).tolist():
+        ra, rb = root(a), root(b)
+        if ra != rb:
+            parent[max(ra, rb)] = min(ra, rb)
+    roots = np.array([root(i) for i in range(count)], dtype=np.int64)
+    return np.unique(roots, return_inverse=True)[1].reshape(-1) if count else roots
+
+
+def signed_area(xy: np.ndarray) -> float:
+    """Signed area of a 2D ring (k, 2): positive when counter-clockwise."""
+    x, y = xy[:, 0], xy[:, 1]
+    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+
+
+def drop_cyclic_repeats(ids: list[int]) -> list[int]:
+    """A ring of vertex ids without consecutive repeats (counting the last and first as neighbours)."""
+    return [v for k, v in enumerate(ids) if v != ids[k - 1]] if len(ids) > 1 else list(ids)
 
 
 def conform(mesh: PolygonMesh, tolerance: float) -> tuple[PolygonMesh, int]:

@@ -16,7 +16,7 @@ import numpy as np
 import shapely
 from shapely.geometry.polygon import orient
 
-from snapwright.geometry import newell_normal
+from snapwright.geometry import connected_labels, newell_normal
 from snapwright.io.mesh import PolygonMesh
 from snapwright.io.pointcloud import PointCloud
 from snapwright.model import PlanarPolygon, Plane
@@ -73,14 +73,7 @@ def truth_regions(truth: PolygonMesh, tolerance: float = 1e-4) -> tuple[list[Reg
         ring = truth.vertices[face]
         normal = newell_normal(ring)
         planes.append((normal, float(normal @ ring.mean(axis=0))))
-    parent = list(range(len(truth.faces)))
-
-    def root(i: int) -> int:
-        while parent[i] != i:
-            parent[i] = parent[parent[i]]
-            i = parent[i]
-        return i
-
+    joined = []
     edge_owner: dict[tuple[int, int], int] = {}
     for i, face in enumerate(truth.faces):
         for a, b in zip(face, np.roll(face, -1)):
@@ -89,12 +82,13 @@ def truth_regions(truth: PolygonMesh, tolerance: float = 1e-4) -> tuple[list[Reg
                 j = edge_owner[key]
                 (ni, di), (nj, dj) = planes[i], planes[j]
                 if ni @ nj > 1 - 1e-9 and abs(di - dj) < tolerance:
-                    parent[root(i)] = root(j)
+                    joined.append((i, j))
             else:
                 edge_owner[key] = i
+    label = connected_labels(len(truth.faces), np.array(joined, dtype=np.int64))
     groups: dict[int, list[int]] = {}
     for i in range(len(truth.faces)):
-        groups.setdefault(root(i), []).append(i)
+        groups.setdefault(int(label[i]), []).append(i)
     regions, region_of = [], np.zeros(len(truth.faces), dtype=np.int64)
     for faces in groups.values():
         normal, offset = planes[faces[0]]

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from snapwright.geometry import edge_use_counts
+from snapwright.geometry import connected_labels, edge_use_counts
 from snapwright.io.mesh import PolygonMesh
 from snapwright.model import PlanarPolygon
 from snapwright.snap.close import close_mesh
@@ -94,21 +94,9 @@ def snap_polygons(polygons: list[PlanarPolygon], settings: SnapSettings, *, open
 
 def stray_polygons(soup: Soup, matches) -> np.ndarray:
     """Polygons in groups (connected by matches) with less than STRAY_SHARE of the largest group's area."""
-    parent = np.arange(soup.polygon_count)
-
-    def root(i: int) -> int:
-        while parent[i] != i:
-            parent[i] = parent[parent[i]]
-            i = parent[i]
-        return i
-
     pairs = np.concatenate([soup.polygon[matches.vv], soup.polygon[matches.ve],
                             np.column_stack([soup.polygon[matches.vf[:, 0]], matches.vf[:, 1]])])
-    for a, b in pairs.tolist():
-        ra, rb = root(a), root(b)
-        if ra != rb:
-            parent[max(ra, rb)] = min(ra, rb)
-    group = np.array([root(i) for i in range(soup.polygon_count)])
+    group = connected_labels(soup.polygon_count, pairs)
     area = np.array([soup.shape(i).area for i in range(soup.polygon_count)])
     totals = {g: area[group == g].sum() for g in np.unique(group)}
     largest = max(totals.values()) if totals else 0.0

@@ -16,7 +16,7 @@ from scipy.stats import norm
 
 import shapely
 
-from snapwright.geometry import convex_pieces
+from snapwright.geometry import connected_labels, convex_pieces, drop_cyclic_repeats
 from snapwright.io.mesh import PolygonMesh
 from snapwright.snap.extrude import close_down
 from snapwright.snap.search import Matches
@@ -32,28 +32,10 @@ class ClosedModel:
     caps_added: int = 0       # flat open loops closed by a face of their own
 
 
-def _clusters(vertex_count: int, pairs: np.ndarray) -> np.ndarray:
-    """Union-find over vertex pairs: (V,) representative id, renumbered 0..C-1."""
-    parent = np.arange(vertex_count)
-
-    def root(i: int) -> int:
-        while parent[i] != i:
-            parent[i] = parent[parent[i]]
-            i = parent[i]
-        return i
-
-    for a, b in pairs.tolist():
-        ra, rb = root(a), root(b)
-        if ra != rb:
-            parent[max(ra, rb)] = min(ra, rb)
-    roots = np.array([root(i) for i in range(vertex_count)], dtype=np.int64)
-    return np.unique(roots, return_inverse=True)[1]
-
-
 def weld_soup(soup: Soup, matches: Matches) -> tuple[np.ndarray, list[list[list[int]]]]:
     """(W, 3) welded vertices and, per polygon, its rings as welded vertex ids (T-junctions split)."""
     positions = soup.positions()
-    cluster = _clusters(soup.vertex_count, matches.vv)
+    cluster = connected_labels(soup.vertex_count, matches.vv)
     count = int(cluster.max()) + 1 if len(cluster) else 0
     welded = np.zeros((count, 3))
     np.add.at(welded, cluster, positions)
@@ -73,15 +55,9 @@ def weld_soup(soup: Soup, matches: Matches) -> tuple[np.ndarray, list[list[list[
             for v in ring.tolist():
                 ids.append(int(cluster[v]))
                 ids.extend(c for _, c in sorted(inserted.get(v, [])))
-            rings.append(_without_repeats(ids))
+            rings.append(drop_cyclic_repeats(ids))
         rings_per_polygon.append(rings)
     return welded, rings_per_polygon
-
-
-def _without_repeats(ids: list[int]) -> list[int]:
-    """Drop consecutive repeats (edges collapsed by welding), cyclically."""
-    out = [i for k, i in enumerate(ids) if i != ids[k - 1]] if len(ids) > 1 else list(ids)
-    return out
 
 
 def close_mesh(soup: Soup, matches: Matches, open_ground: bool = False, ground_z: float | None = None,

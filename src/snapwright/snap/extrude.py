@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 import shapely
 
-from snapwright.geometry import convex_pieces
+from snapwright.geometry import convex_pieces, drop_cyclic_repeats, signed_area
 from snapwright.io.mesh import PolygonMesh
 
 COLLINEAR_SINE = np.sin(np.radians(2.0))   # boundary edges this close in direction (from above) share a wall
@@ -53,9 +53,9 @@ def close_down(mesh: PolygonMesh, loops: list[np.ndarray], ground: float, band: 
                 if b != v:
                     ring.append(b)
             if len(set(ring)) >= 3 and not all(mesh.vertices[v, 2] - ground <= band for v in run):
-                walls.append(np.asarray(_dedupe(ring), dtype=np.int64))
+                walls.append(np.asarray(drop_cyclic_repeats(ring), dtype=np.int64))
             outline.append(below(first))
-        outlines.append(_dedupe(outline))
+        outlines.append(drop_cyclic_repeats(outline))
     positions = np.concatenate(vertices)
     grounds = _ground_faces(positions, [o for o in outlines if len(o) >= 3])
     faces = list(mesh.faces) + walls + grounds
@@ -114,11 +114,6 @@ def _next_real(direction, length, i):
     return None
 
 
-def _dedupe(ids: list[int]) -> list[int]:
-    out = [v for k, v in enumerate(ids) if v != ids[k - 1]] if len(ids) > 1 else list(ids)
-    return out
-
-
 def _ground_faces(positions: np.ndarray, outlines: list[list[int]]) -> list[np.ndarray]:
     """Ground faces (seen from below counter-clockwise) bounded by the outlines, nested ones as holes.
 
@@ -129,10 +124,10 @@ def _ground_faces(positions: np.ndarray, outlines: list[list[int]]) -> list[np.n
     # seen from below: mirror y, so that the ground's rings are counter-clockwise (holes clockwise)
     flat = [positions[r][:, :2] * [1.0, -1.0] for r in rings]
     shapes = [shapely.Polygon(f) for f in flat]
-    outer = [i for i, s in enumerate(shapes) if s.is_valid and _signed_area(flat[i]) > 0]
+    outer = [i for i, s in enumerate(shapes) if s.is_valid and signed_area(flat[i]) > 0]
     faces = []
     for i in outer:
-        holes = [j for j in range(len(rings)) if j != i and _signed_area(flat[j]) < 0
+        holes = [j for j in range(len(rings)) if j != i and signed_area(flat[j]) < 0
                  and shapes[i].contains(shapely.Point(flat[j][0]))]
         if not holes:
             faces.append(np.asarray(rings[i], dtype=np.int64))
@@ -143,7 +138,3 @@ def _ground_faces(positions: np.ndarray, outlines: list[list[int]]) -> list[np.n
         ends = np.cumsum([len(r) for r in members]).tolist()
         faces.extend(ids[piece] for piece in convex_pieces(coords, ends))
     return faces
-
-
-def _signed_area(xy: np.ndarray) -> float:
-    return 0.5 * float(np.dot(xy[:, 0], np.roll(xy[:, 1], -1)) - np.dot(np.roll(xy[:, 0], -1), xy[:, 1]))

@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 import shapely
 
+from snapwright.geometry import connected_labels
 from snapwright.model import PlanarPolygon, Plane
 from snapwright.snap.search import Matches
 from snapwright.snap.soup import Soup, cross
@@ -29,14 +30,6 @@ def coplanar_groups(soup: Soup, matches: Matches, offset_tolerance: float) -> li
         i, j = sorted((int(soup.polygon[a]), int(soup.polygon[b])))
         ties[(i, j)] = ties.get((i, j), 0) + 1
     normals, offsets, positions = soup.normals(), soup.offsets(), soup.positions()
-    parent = list(range(soup.polygon_count))
-
-    def root(i: int) -> int:
-        while parent[i] != i:
-            parent[i] = parent[parent[i]]
-            i = parent[i]
-        return i
-
     candidates = set(ties)
     # pieces of one face that overlap instead of touching (the segmentation cut the face badly)
     for i in range(soup.polygon_count):
@@ -45,6 +38,7 @@ def coplanar_groups(soup: Soup, matches: Matches, offset_tolerance: float) -> li
                 if soup.shape(i).intersects(shapely.Polygon(soup.to_frame(i, positions[soup.rings_of(j)[0]]))):
                     candidates.add((i, j))
                     ties[(i, j)] = 2
+    joined = []
     for (i, j), count in ties.items():
         if count < 2 or np.linalg.norm(cross(normals[i], normals[j])) > MERGE_SINE:
             continue
@@ -54,11 +48,10 @@ def coplanar_groups(soup: Soup, matches: Matches, offset_tolerance: float) -> li
         small, large = (i, j) if soup.shape(i).area < soup.shape(j).area else (j, i)
         spread = np.abs(positions[soup.polygon == small] @ normals[large] - offsets[large]).max()
         if spread <= offset_tolerance:
-            parent[root(j)] = root(i)
-    groups: dict[int, list[int]] = {}
-    for i in range(soup.polygon_count):
-        groups.setdefault(root(i), []).append(i)
-    return [g for g in groups.values() if len(g) > 1]
+            joined.append((i, j))
+    label = connected_labels(soup.polygon_count, np.array(joined, dtype=np.int64))
+    groups = [np.flatnonzero(label == k).tolist() for k in range(int(label.max()) + 1)] if len(label) else []
+    return [g for g in groups if len(g) > 1]
 
 
 def merge_coplanar(soup: Soup, matches: Matches, offset_tolerance: float, seam: float,

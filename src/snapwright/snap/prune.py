@@ -18,6 +18,7 @@ from collections import deque
 import numpy as np
 import shapely
 
+from snapwright.geometry import signed_area
 from snapwright.snap.search import Matches, edge_edge_matches, intersection_lines
 from snapwright.snap.soup import Soup
 
@@ -239,9 +240,5 @@ class _DegeneracyCheck:
         new = np.linalg.norm(xy[soup.succ[touched]] - xy[touched], axis=1)
         if np.any(new < COLLAPSE * old):
             return True
-        return _signed_area(xy, soup.rings_of(polygon)[0]) * _signed_area(soup.xy, soup.rings_of(polygon)[0]) <= 0
-
-
-def _signed_area(xy: np.ndarray, ring: np.ndarray) -> float:
-    x, y = xy[ring, 0], xy[ring, 1]
-    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+        ring = soup.rings_of(polygon)[0]
+        return signed_area(xy[ring]) * signed_area(soup.xy[ring]) <= 0

@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.spatial import cKDTree
 
+from snapwright.geometry import signed_area
 from snapwright.snap.optimize import Weights, gauss_newton_step
 from snapwright.snap.prune import global_prune, local_prune, vertex_edge_distance
 from snapwright.snap.search import Matches, find_matches
@@ -159,11 +160,7 @@ def _intact(soup: Soup, polygon: int, xy_before: np.ndarray) -> bool:
     if not shape.is_valid or shape.area <= 0:
         return False
     ring = soup.rings_of(polygon)[0]
-    return _signed_area(soup.xy[ring]) * _signed_area(xy_before[ring]) > 0
-
-
-def _signed_area(xy: np.ndarray) -> float:
-    return 0.5 * float(np.dot(xy[:, 0], np.roll(xy[:, 1], -1)) - np.dot(np.roll(xy[:, 0], -1), xy[:, 1]))
+    return signed_area(soup.xy[ring]) * signed_area(xy_before[ring]) > 0
 
 
 def largest_gap(soup: Soup, matches: Matches) -> float:
