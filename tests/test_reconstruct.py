@@ -147,6 +147,7 @@ def test_reconstruct_command_writes_model_report_and_pictures(tmp_path):
     assert {"normals", "segmentation", "boundaries", "straightening", "total"} <= set(data["seconds"])
     assert len(read_mesh(model).faces) >= data["polygons"]
     assert (pictures / "segments.png").stat().st_size > 10_000
+    assert (pictures / "model.png").stat().st_size > 10_000
     assert len(list((pictures / "polygons").glob("segment_*.png"))) == data["segments"]
     refused = run("reconstruct", str(cloud), "-o", str(model), "--epsilon", "-2")
     assert refused.returncode == 2 and "--epsilon" in refused.stderr and "Traceback" not in refused.stderr

@@ -166,7 +166,8 @@ def build_parser() -> argparse.ArgumentParser:
     recon.add_argument("--open-ground", action="store_true",
                        help="do not close the unscanned bottom with a ground face")
     recon.add_argument("--report", help="write a JSON report: counts and seconds per stage")
-    recon.add_argument("--debug-dir", help="write pictures of each stage into this folder")
+    recon.add_argument("--debug-dir", help="write pictures of each stage into this folder: segments, each "
+                       "segment's outline and polygon, and the snapped model with its open edges in red")
     recon.add_argument("--voxel", type=float, help="thin the input to one point per voxel of this size first")
     from snapwright.recon.pipeline import ReconstructParams
     for name, text in ReconstructParams.HELP.items():

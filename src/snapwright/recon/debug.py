@@ -3,6 +3,7 @@
 ``segments.png``: the points coloured by segment (unclaimed grey), seen from
 above and from the front.  ``polygons/segment_NNN.png``: per segment, in its
 plane, the inlier points, the alpha-shape boundary and the straightened polygon.
+``model.png``: the snapped model from two corners, open (boundary or non-manifold) edges in red.
 """
 
 from __future__ import annotations
@@ -55,4 +56,33 @@ def draw_polygons(segment: int, flat: np.ndarray, boundaries: list, polygons: li
     ax.set_title(f"segment {segment}: {len(flat):,} inlier samples, {len(polygons)} polygon ring(s)")
     ax.legend(loc="upper right", fontsize=8)
     figure.savefig(path, dpi=100, bbox_inches="tight")
+    plt.close(figure)
+
+
+def draw_model(mesh, path: Path) -> None:
+    """The snapped model from two corners, faces shaded by their group, open edges in red."""
+    from mpl_toolkits.mplot3d.art3d import Line3DCollection, Poly3DCollection
+
+    from snapwright.geometry import edge_use_counts
+
+    counts = edge_use_counts(mesh)
+    open_edges = [mesh.vertices[list(edge)] for edge, used in counts.items() if used != 2]
+    names = sorted(set(mesh.groups))
+    colors = plt.get_cmap("Set3")(np.arange(max(len(names), 1)) % 12)   # pale: red is for open edges
+    face_colors = [colors[names.index(g)] for g in mesh.groups]
+    lo, hi = mesh.vertices.min(axis=0), mesh.vertices.max(axis=0)
+    figure = plt.figure(figsize=(14, 7))
+    for k, azimuth in enumerate((-60, 120)):
+        ax = figure.add_subplot(1, 2, k + 1, projection="3d")
+        ax.add_collection3d(Poly3DCollection([mesh.vertices[f] for f in mesh.faces], facecolors=face_colors,
+                                             edgecolors=(0.2, 0.2, 0.2, 1), linewidths=0.4, alpha=0.85))
+        if open_edges:
+            ax.add_collection3d(Line3DCollection(open_edges, colors="red", linewidths=2.5))
+        ax.set_xlim(lo[0], hi[0])
+        ax.set_ylim(lo[1], hi[1])
+        ax.set_zlim(lo[2], hi[2])
+        ax.set_box_aspect(np.maximum(hi - lo, 1e-9))
+        ax.view_init(elev=25, azim=azimuth)
+        ax.set_title(f"model: {len(set(mesh.objects))} polygons, {len(open_edges)} open edges (red)")
+    figure.savefig(path, dpi=110, bbox_inches="tight")
     plt.close(figure)

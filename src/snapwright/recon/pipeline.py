@@ -138,7 +138,7 @@ def reconstruct(cloud: PointCloud, debug_dir: str | os.PathLike | None = None, *
     def lap(stage: str) -> None:
         nonlocal clock
         now = time.perf_counter()
-        seconds[stage] = now - clock
+        seconds[stage] = seconds.get(stage, 0.0) + now - clock   # a stage may come back (pictures)
         clock = now
 
     points = cloud.points
@@ -217,6 +217,9 @@ def reconstruct(cloud: PointCloud, debug_dir: str | os.PathLike | None = None, *
             snapping = {"lod1": True, "watertight": True, "faces": len(block.faces),
                         "boundary_edges": 0, "nonmanifold_edges": 0}
         lap("snapping")
+    if pictures and mesh.faces:
+        debug.draw_model(mesh, pictures / "model.png")
+        lap("debug pictures")
     seconds["total"] = sum(seconds.values())
     return Reconstruction(model, polygons, mesh, labels, planes, seconds, resolved, snapping)
 
