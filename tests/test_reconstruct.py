@@ -96,9 +96,9 @@ def test_outliers_and_holes_make_no_polygon():
     scan = simulate_scan(truth, ScanSettings(density=200, noise=0.005, scanners="all", seed=2, holes=3,
                                              outliers=0.01))
     result = reconstruct(scan)
-    assert len(result.polygons) >= 6
+    assert len(result.soup) >= 6
     outlier = scan.attributes["label"] == UNLABELLED
-    for polygon in result.polygons:
+    for polygon in result.soup:
         index = np.flatnonzero(result.segments == polygon.segment)
         flat = polygon.plane.to_2d(scan.points[index])
         inside = index[shapely.contains_xy(polygon.shape, flat[:, 0], flat[:, 1])]

@@ -279,3 +279,17 @@ def test_a_flat_open_loop_gets_a_cap_and_a_lone_polygon_does_not():
     # a single square is not closed by doubling it
     alone, count = cap_planar_loops(PolygonMesh(v[:4], [[0, 1, 3, 2]]), 1e-6)
     assert count == 0 and len(alone.faces) == 1
+
+
+def test_model_polygons_are_the_written_faces():
+    scan = simulate_scan(make_building("l-shaped", 0, details=False), ScanSettings(scanners="all", density=60))
+    result = reconstruct(scan)
+    assert len(result.polygons) == len(set(result.mesh.objects))
+    labels = {p.label for p in result.polygons}
+    assert "ground" in labels
+    from scipy.spatial import cKDTree
+    tree = cKDTree(result.mesh.vertices)
+    for polygon in result.polygons:
+        assert polygon.shape.is_valid
+        distance, _ = tree.query(polygon.exterior_3d())
+        assert distance.max() < 1e-6 * scan.diagonal      # every corner is a vertex of the mesh

@@ -11,10 +11,12 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+import shapely
+from shapely.geometry.polygon import orient
 
-from snapwright.geometry import connected_labels, edge_use_counts
+from snapwright.geometry import connected_labels, edge_use_counts, newell_normal
 from snapwright.io.mesh import PolygonMesh
-from snapwright.model import PlanarPolygon
+from snapwright.model import PlanarPolygon, Plane
 from snapwright.snap.close import close_mesh
 from snapwright.snap.merge import merge_coplanar
 from snapwright.snap.optimize import Weights
@@ -89,7 +91,7 @@ def snap_polygons(polygons: list[PlanarPolygon], settings: SnapSettings, *, open
                    "holes_filled": len(unmatched), "caps_added": closed.caps_added, "ground_z": closed.ground_z,
                    "faces": len(closed.mesh.faces), "boundary_edges": boundary,
                    "nonmanifold_edges": nonmanifold, "watertight": boundary == 0 and nonmanifold == 0})
-    return SnapResult(soup.to_polygons(), closed.mesh, state, report)
+    return SnapResult(model_polygons(closed.mesh, soup), closed.mesh, state, report)
 
 
 def stray_polygons(soup: Soup, matches) -> np.ndarray:
@@ -117,3 +119,35 @@ def unmatched_holes(soup: Soup, matches) -> list[tuple[int, int]]:
             if not touched[ring].any():
                 found.append((polygon, number))
     return found
+
+
+def model_polygons(mesh: PolygonMesh, soup: Soup) -> list[PlanarPolygon]:
+    """The closed mesh's polygons, one per object (pieces of a polygon with holes united again).
+
+    Snapped polygons keep their plane; faces that closing added (ground, walls, caps) get the
+    plane of their vertices and their group as label.
+    """
+    by_object: dict[str, list[int]] = {}
+    for index, name in enumerate(mesh.objects):
+        by_object.setdefault(name, []).append(index)
+    normals, offsets = soup.normals(), soup.offsets()
+    result = []
+    for name, faces in by_object.items():
+        rings = [mesh.vertices[mesh.faces[f]] for f in faces]
+        if name.startswith("polygon_"):
+            index = int(name.split("_")[1])
+            plane = Plane(normals[index], float(offsets[index]))
+            segment, label = int(soup.segments[index]), soup.labels[index]
+        else:
+            corners = np.concatenate(rings)
+            normal = newell_normal(rings[0])
+            plane = Plane(normal, float(normal @ corners.mean(axis=0)))
+            segment, label = -1, mesh.groups[faces[0]]
+        shape = shapely.union_all([shapely.Polygon(plane.to_2d(r)) for r in rings], grid_size=None)
+        shape = shape.buffer(0)
+        if not isinstance(shape, shapely.Polygon) or shape.is_empty:
+            continue
+        shape = orient(shape, 1.0)
+        result.append(PlanarPolygon(plane, np.asarray(shape.exterior.coords)[:-1],
+                                    [np.asarray(h.coords)[:-1] for h in shape.interiors], segment, label))
+    return result
