@@ -52,13 +52,7 @@ def snap_polygons(polygons: list[PlanarPolygon], settings: SnapSettings, *, open
         if not count:
             break
         merged += count
-        before = state.report
-        soup = Soup.from_polygons(merged_polygons)
-        state = snap(soup, settings)
-        for stage, seconds in before["seconds"].items():
-            state.report["seconds"][stage] += seconds
-        state.report["rounds"] += before["rounds"]
-        state.report["gauss_newton_steps"] += before["gauss_newton_steps"]
+        soup, state = _snap_again(merged_polygons, settings, state)
     unmatched = unmatched_holes(soup, state.matches)
     if unmatched:
         # a hole whose rim touches nothing is a gap in the scan (an occluded patch), not an
@@ -66,18 +60,13 @@ def snap_polygons(polygons: list[PlanarPolygon], settings: SnapSettings, *, open
         polygons_now = soup.to_polygons()
         for polygon, hole in sorted(unmatched, reverse=True):
             del polygons_now[polygon].holes[hole]
-        soup = Soup.from_polygons(polygons_now)
-        state = snap(soup, settings)
+        soup, state = _snap_again(polygons_now, settings, state)
     stray = stray_polygons(soup, state.matches)
     if len(stray):
         # pieces that touch nothing and are small beside the building (a chimney fragment, a patch
         # of terrace, a plane fitted to a few wall points) cannot be closed: they are left out
         keep = [p for i, p in enumerate(soup.to_polygons()) if i not in set(stray.tolist())]
-        before = state.report
-        soup = Soup.from_polygons(keep)
-        state = snap(soup, settings)
-        for stage, seconds in before["seconds"].items():
-            state.report["seconds"][stage] += seconds
+        soup, state = _snap_again(keep, settings, state)
     closing = time.perf_counter()
     closed = close_mesh(soup, state.matches, open_ground, ground_z, ground_band=settings.r_max,
                         points=points, point_segments=point_segments, noise=noise)
@@ -92,6 +81,17 @@ def snap_polygons(polygons: list[PlanarPolygon], settings: SnapSettings, *, open
                    "faces": len(closed.mesh.faces), "boundary_edges": boundary,
                    "nonmanifold_edges": nonmanifold, "watertight": boundary == 0 and nonmanifold == 0})
     return SnapResult(model_polygons(closed.mesh, soup), closed.mesh, state, report)
+
+
+def _snap_again(polygons: list[PlanarPolygon], settings: SnapSettings, before: SnapState) -> tuple[Soup, SnapState]:
+    """Snap a changed soup afresh; the report counts the work of both passes."""
+    soup = Soup.from_polygons(polygons)
+    state = snap(soup, settings)
+    for stage, seconds in before.report["seconds"].items():
+        state.report["seconds"][stage] += seconds
+    for counter in ("rounds", "gauss_newton_steps"):
+        state.report[counter] += before.report[counter]
+    return soup, state
 
 
 def stray_polygons(soup: Soup, matches) -> np.ndarray:

@@ -162,14 +162,19 @@ class Radii:
     extended: np.ndarray   # (V,) extended radius r_c
 
 
-def search_radii(soup: Soup, positions: np.ndarray, r_max: float, tree: cKDTree | None = None,
+def close_pairs(soup: Soup, positions: np.ndarray, r_max: float, tree: cKDTree | None = None) -> np.ndarray:
+    """(K, 2) vertex pairs of different polygons within r_max of each other."""
+    pairs = (tree or cKDTree(positions)).query_pairs(r_max, output_type="ndarray").reshape(-1, 2)
+    return pairs[soup.polygon[pairs[:, 0]] != soup.polygon[pairs[:, 1]]]
+
+
+def search_radii(soup: Soup, positions: np.ndarray, r_max: float, pairs: np.ndarray | None = None,
                  polygons: np.ndarray | None = None) -> Radii:
+    """The radii; ``pairs`` are :func:`close_pairs` when the caller has them already."""
     r = np.minimum(r_max, boundary_distances(soup, polygons) / 2)
-    tree = tree or cKDTree(positions)
+    pairs = close_pairs(soup, positions, r_max) if pairs is None else pairs
     closest = np.full(soup.vertex_count, np.inf)
-    pairs = tree.query_pairs(r_max, output_type="ndarray")
     if len(pairs):
-        pairs = pairs[soup.polygon[pairs[:, 0]] != soup.polygon[pairs[:, 1]]]
         lengths = np.linalg.norm(positions[pairs[:, 0]] - positions[pairs[:, 1]], axis=1)
         np.minimum.at(closest, pairs[:, 0], lengths)
         np.minimum.at(closest, pairs[:, 1], lengths)
@@ -198,16 +203,15 @@ def find_matches(soup: Soup, r_max: float, active: np.ndarray | None = None) -> 
             involved = np.flatnonzero(np.all((hi >= low) & (lo <= high), axis=1))
         else:
             involved = np.zeros(0, np.int64)
-    radii = search_radii(soup, positions, r_max, tree, involved)
-    vv = _vertex_vertex(soup, positions, radii, r_max, tree, active)
+    pairs = close_pairs(soup, positions, r_max, tree)
+    radii = search_radii(soup, positions, r_max, pairs, involved)
+    vv = _vertex_vertex(soup, positions, radii, pairs, active)
     ve = _vertex_edge(soup, positions, radii, r_max, active, involved)
     vf = _vertex_face(soup, positions, radii, r_max, vv, ve, active, involved)
     return Matches(vv, ve, vf), radii
 
 
-def _vertex_vertex(soup, positions, radii, r_max, tree, active) -> np.ndarray:
-    pairs = tree.query_pairs(r_max, output_type="ndarray").reshape(-1, 2)
-    pairs = pairs[soup.polygon[pairs[:, 0]] != soup.polygon[pairs[:, 1]]]
+def _vertex_vertex(soup, positions, radii, pairs, active) -> np.ndarray:
     if active is not None:
         pairs = pairs[active[pairs[:, 0]] | active[pairs[:, 1]]]
     a, b = pairs[:, 0], pairs[:, 1]
