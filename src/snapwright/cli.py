@@ -103,10 +103,98 @@ def _reconstruct(args: argparse.Namespace) -> None:
           f"({report['unclaimed']:,} unclaimed){closed} in {report['seconds']['total']:.1f} s")
 
 
+def _project_create(args: argparse.Namespace) -> None:
+    from snapwright.io import read_cloud
+    from snapwright.io.progress import progress_bar
+    from snapwright.model.project import Project
+    from snapwright.recon import ReconstructParams
+
+    output = Path(args.output)
+    if output.suffix != ".snapwright":
+        raise SnapwrightError("a project file ends in .snapwright", output)
+    if output.exists():
+        raise SnapwrightError("already exists; choose another name or remove it", output)
+    params = {name: getattr(args, name) for name in ReconstructParams.HELP if getattr(args, name) is not None}
+    cloud = read_cloud(args.cloud, voxel=args.voxel, progress=True)
+    with progress_bar(100, "reconstructing", enabled=sys.stderr.isatty(), unit="%") as bar:
+        done = [0.0]
+
+        def advance(stage: str, fraction: float) -> None:
+            bar.update(max(0.0, 100 * fraction - done[0]))
+            done[0] = max(done[0], 100 * fraction)
+            if hasattr(bar, "set_postfix_str"):
+                bar.set_postfix_str(stage)
+
+        project = Project.create(output, cloud, source=args.cloud, embed_cloud=not args.reference_cloud,
+                                 progress=advance, **params)
+    model = project.model
+    print(f"{output}: {len(model.polygons)} polygons on {len(model.planes)} planes from "
+          f"{len(model.segments)} segments of {len(cloud):,} points, {'closed' if project.closed else 'not closed'}")
+    project.close()
+
+
+def _project_info(args: argparse.Namespace) -> None:
+    from snapwright.model.project import Project
+
+    project = Project.open(args.project)
+    history = project.history()
+    cloud = project.cloud()["points"]
+    summary = {"project": str(args.project), "polygons": len(project.model.polygons),
+               "planes": len(project.model.planes), "segments": len(project.model.segments),
+               "points": 0 if cloud is None else int(len(cloud)), "closed": project.closed,
+               "undo": len(history["undo"]), "redo": len(history["redo"]), "snapping": project.snapping}
+    project.close()
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        print("\n".join(f"{key:10s} {value}" for key, value in summary.items()))
+
+
+def _export(args: argparse.Namespace) -> None:
+    from snapwright.io import MESH_EXTENSIONS, write_mesh
+    from snapwright.model.project import Project
+
+    if Path(args.output).suffix.lower() not in MESH_EXTENSIONS:
+        raise SnapwrightError(f"the model must be one of {' '.join(MESH_EXTENSIONS)}", args.output)
+    project = Project.open(args.project)
+    mesh = project.mesh()
+    write_mesh(mesh, args.output)
+    project.note("export", {"path": str(args.output), "faces": len(mesh.faces)})
+    print(f"{args.output}: {len(project.model.polygons)} polygons ({len(mesh.faces)} faces), "
+          f"{'closed' if project.closed else 'not closed'}")
+    project.close()
+
+
+def _serve(args: argparse.Namespace) -> None:
+    import uvicorn
+
+    from snapwright.server.app import create_app
+
+    if not 0 <= args.port <= 65535:
+        raise SnapwrightError(f"must be between 0 and 65535, got {args.port}", "--port")
+    for name in ("data_root", "projects"):
+        folder = getattr(args, name)
+        if folder is not None and not Path(folder).is_dir():
+            raise SnapwrightError("no such folder", folder)
+    app = create_app(args.project, data_root=args.data_root, projects=args.projects)
+    print(f"snapwright: serving {args.project} on http://{args.host}:{args.port}", file=sys.stderr, flush=True)
+    uvicorn.run(app, host=args.host, port=args.port, log_level="warning")
+
+
 def _demo(args: argparse.Namespace) -> None:
     from snapwright.demo import run_demo
 
     run_demo(Path(args.output))
+
+
+def _add_reconstruct_params(parser: argparse.ArgumentParser) -> None:
+    from snapwright.recon.pipeline import ReconstructParams
+
+    for name, text in ReconstructParams.HELP.items():
+        default = getattr(ReconstructParams, name)
+        kind = int if name in ("normal_neighbours", "min_points", "seed") else float
+        parser.add_argument(f"--{name.replace('_', '-')}", dest=name, type=kind, default=None,
+                            help=text + ("" if default is None else f" (default {default})"))
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -169,13 +257,40 @@ def build_parser() -> argparse.ArgumentParser:
     recon.add_argument("--debug-dir", help="write pictures of each stage into this folder: segments, each "
                        "segment's outline and polygon, and the snapped model with its open edges in red")
     recon.add_argument("--voxel", type=float, help="thin the input to one point per voxel of this size first")
-    from snapwright.recon.pipeline import ReconstructParams
-    for name, text in ReconstructParams.HELP.items():
-        default = getattr(ReconstructParams, name)
-        kind = int if name in ("normal_neighbours", "min_points", "seed") else float
-        recon.add_argument(f"--{name.replace('_', '-')}", dest=name, type=kind, default=None,
-                           help=text + ("" if default is None else f" (default {default})"))
+    _add_reconstruct_params(recon)
     recon.set_defaults(run=_reconstruct)
+
+    project = commands.add_parser("project", help="create or inspect a project file (.snapwright)")
+    project_commands = project.add_subparsers(dest="project_command", required=True, metavar="ACTION")
+    create = project_commands.add_parser(
+        "create", help="reconstruct a cloud into a new project",
+        description="Reconstruct the cloud automatically and store cloud, segments and model in one "
+                    "SQLite project file, ready for editing (snapwright serve).")
+    create.add_argument("cloud", help="the point cloud")
+    create.add_argument("-o", "--output", required=True, help="the project file to make (NAME.snapwright)")
+    create.add_argument("--reference-cloud", action="store_true",
+                        help="keep only the cloud's path in the project instead of a copy of its points")
+    create.add_argument("--voxel", type=float, help="thin the input to one point per voxel of this size first")
+    _add_reconstruct_params(create)
+    create.set_defaults(run=_project_create)
+    show = project_commands.add_parser("info", help="what a project holds")
+    show.add_argument("project", help="the project file")
+    show.add_argument("--json", action="store_true", help="print one JSON object")
+    show.set_defaults(run=_project_info)
+
+    export = commands.add_parser("export", help="write a project's current model")
+    export.add_argument("project", help="the project file")
+    export.add_argument("-o", "--output", required=True, help="the model to write (.obj or .ply)")
+    export.set_defaults(run=_export)
+
+    serve = commands.add_parser("serve", help="serve a project to the browser editor",
+                                description="The HTTP + WebSocket API (OpenAPI schema at /docs and /openapi.json).")
+    serve.add_argument("project", help="the project file")
+    serve.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1: this machine only)")
+    serve.add_argument("--port", type=int, default=8000, help="port (default 8000)")
+    serve.add_argument("--data-root", help="folder clients may reconstruct clouds from (default the project's folder)")
+    serve.add_argument("--projects", help="folder new projects are made in (default the project's folder)")
+    serve.set_defaults(run=_serve)
 
     demo = commands.add_parser("demo", help="run the pipeline on a bundled synthetic building")
     demo.add_argument("-o", "--output", default="demo-output", help="folder for the results (default demo-output)")

@@ -177,9 +177,10 @@ def convex_pieces(flat: np.ndarray, ring_ends: list[int]) -> list[np.ndarray]:
     index of every ring. Ear clipping, then neighbouring triangles merged while the union stays
     convex (Hertel-Mehlhorn), so neighbours sharing the polygon's edges see no T-junctions.
     """
+    flat = np.asarray(flat, dtype=np.float64)
     triangles = np.asarray(mapbox_earcut.triangulate_float64(
-        np.asarray(flat, dtype=np.float64), np.asarray(ring_ends, dtype=np.uint32)), dtype=np.int64).reshape(-1, 3)
-    pieces = [list(t) for t in triangles]
+        flat, np.asarray(ring_ends, dtype=np.uint32)), dtype=np.int64).reshape(-1, 3)
+    pieces = _split_at_collinear_vertices([list(t) for t in triangles], flat)
     merged = True
     while merged:
         merged = False
@@ -198,6 +199,34 @@ def convex_pieces(flat: np.ndarray, ring_ends: list[int]) -> list[np.ndarray]:
                 merged = True
                 break
     return [np.asarray(p, dtype=np.int64) for p in pieces]
+
+
+def _split_at_collinear_vertices(triangles: list[list[int]], flat: np.ndarray) -> list[list[int]]:
+    """Triangles split until no polygon vertex lies inside one of their sides.
+
+    Ear clipping may span a side across vertices in line with it (holes whose edges line up);
+    a piece with such a side would leave a T-junction where its neighbours end.
+    """
+    tolerance = 1e-9 * (float(np.ptp(flat, axis=0).max()) if len(flat) else 0.0)
+    result, todo = [], list(triangles)
+    while todo:
+        a, b, c = todo.pop()
+        for first, second, third in ((a, b, c), (b, c, a), (c, a, b)):
+            side = flat[second] - flat[first]
+            length = float(np.hypot(*side))
+            if length == 0:
+                continue
+            relative = flat - flat[first]
+            t = relative @ side / length ** 2
+            off = np.abs(relative[:, 0] * side[1] - relative[:, 1] * side[0]) / length
+            inside = np.flatnonzero((t > 1e-9) & (t < 1 - 1e-9) & (off <= tolerance))
+            if len(inside):
+                p = int(inside[0])
+                todo += [[first, p, third], [p, second, third]]
+                break
+        else:
+            result.append([a, b, c])
+    return result
 
 
 def _splice(first: list[int], second: list[int], a: int, b: int) -> list[int]:

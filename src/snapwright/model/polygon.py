@@ -8,7 +8,8 @@ import numpy as np
 import shapely
 from shapely.geometry.polygon import orient
 
-from snapwright.geometry import hole_free
+from snapwright.geometry import hole_free, newell_normal
+from snapwright.labels import LABELS
 from snapwright.io.mesh import PolygonMesh
 from snapwright.model.plane import Plane
 
@@ -53,3 +54,14 @@ def soup_to_mesh(polygons: list[PlanarPolygon]) -> PolygonMesh:
             groups.append(group)
             objects.append(f"polygon_{index}")
     return PolygonMesh(np.concatenate(vertices) if vertices else np.zeros((0, 3)), faces, groups, objects)
+
+
+def polygons_from_mesh(mesh: PolygonMesh) -> list[PlanarPolygon]:
+    """One polygon per face of ``mesh`` (its plane by Newell's method), the face's group as label."""
+    polygons = []
+    for face, group in zip(mesh.faces, mesh.groups):
+        ring = mesh.vertices[face]
+        normal = newell_normal(ring)
+        plane = Plane(normal, float(normal @ ring.mean(axis=0)))
+        polygons.append(PlanarPolygon(plane, plane.to_2d(ring), [], -1, group if group in LABELS else ""))
+    return polygons

@@ -10,6 +10,7 @@ import os
 import time
 from dataclasses import dataclass, field, fields
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 import shapely
@@ -120,11 +121,14 @@ class Reconstruction:
                 "snapping": self.snapping, "seconds": self.seconds, "parameters": self.resolved}
 
 
-def reconstruct(cloud: PointCloud, debug_dir: str | os.PathLike | None = None, **params) -> Reconstruction:
-    """The coarse polygon soup of ``cloud``; ``params`` are :class:`ReconstructParams` fields.
+def reconstruct(cloud: PointCloud, debug_dir: str | os.PathLike | None = None,
+                progress: Callable[[str, float], None] | None = None, **params) -> Reconstruction:
+    """The model of ``cloud``; ``params`` are :class:`ReconstructParams` fields.
 
     With ``debug_dir``, pictures of every stage are written there (see :mod:`snapwright.recon.debug`).
+    ``progress(stage, fraction)`` is called as the work advances (fraction 0..1).
     """
+    report = progress or (lambda stage, fraction: None)
     unknown = set(params) - {f.name for f in fields(ReconstructParams)}
     if unknown:
         raise SnapwrightError(f"unknown parameter(s) {', '.join(sorted(unknown))}", "reconstruct")
@@ -142,12 +146,14 @@ def reconstruct(cloud: PointCloud, debug_dir: str | os.PathLike | None = None, *
         clock = now
 
     points = cloud.points
+    report("normals", 0.0)
     diagonal, spacing = cloud.diagonal, mean_spacing(points)
     normals = cloud.normals
     if normals is None:
         normals = estimate_normals(points, min(settings.normal_neighbours, len(points)),
                                    scale=settings.normal_scale or max(spacing, 0.005 * diagonal))
     lap("normals")
+    report("planar segments", 0.1)
 
     resolved = {"diagonal": diagonal, "spacing": spacing,
                 "epsilon": settings.epsilon or 0.01 * diagonal,
@@ -171,21 +177,11 @@ def reconstruct(cloud: PointCloud, debug_dir: str | os.PathLike | None = None, *
     drawings = []
     if pictures:
         from snapwright.recon import debug   # matplotlib only when pictures are asked for
+    polygonize = PolygonizeSettings(straighten, int(resolved["min_points"]), settings.alpha_factor)
     for segment, (plane, index) in enumerate(zip(planes, members)):
-        start = time.perf_counter()
-        flat = plane.to_2d(points[index])
-        # outline detail below an eighth of the smallest feature never reaches a polygon
-        kept = _thin_2d(flat, resolved["d_max"] / 8)
-        flat = flat[kept]
-        alpha = settings.alpha_factor * mean_spacing(flat)
-        components = alpha_components(flat, alpha, max(3, int(resolved["min_points"] * len(kept) / len(index))))
-        boundary_seconds += time.perf_counter() - start
-        made = []
-        raw = plane.to_2d(points[index])
-        for shape, _ in components:
-            polygon = _straightened(orient(shape, 1.0), plane, segment, straighten, raw)
-            if polygon is not None:
-                made.append(polygon)
+        report("polygons", 0.4 + 0.2 * segment / max(len(planes), 1))
+        made, flat, components, seconds_spent = segment_polygons(plane, points[index], segment, polygonize)
+        boundary_seconds += seconds_spent
         polygons += made
         if pictures:
             drawings.append((segment, flat, [shape for shape, _ in components],
@@ -200,6 +196,7 @@ def reconstruct(cloud: PointCloud, debug_dir: str | os.PathLike | None = None, *
         lap("debug pictures")
     model, mesh, snapping = polygons, soup_to_mesh(polygons), None
     if settings.snap and polygons:
+        report("snapping", 0.6)
         resolved["r_max"] = settings.r_max or max(0.04 * diagonal, 5 * spacing)
         snapped = snap_polygons(
             polygons, SnapSettings(resolved["r_max"], diagonal / LENGTH_UNITS_PER_DIAGONAL,
@@ -275,6 +272,36 @@ def _debug_folder(debug_dir) -> Path | None:
     except OSError as exc:
         raise SnapwrightError(f"cannot create the folder ({exc.strerror})", folder) from None
     return folder
+
+
+@dataclass(frozen=True)
+class PolygonizeSettings:
+    straighten: StraightenSettings
+    min_points: int          # fewest points of a polygon
+    alpha_factor: float      # alpha = this x the in-plane mean spacing
+
+
+def segment_polygons(plane: Plane, points: np.ndarray, segment: int, settings: PolygonizeSettings
+                     ) -> tuple[list[PlanarPolygon], np.ndarray, list, float]:
+    """The straightened polygons of one segment's (N, 3) points on ``plane``.
+
+    Also returns the thinned 2D points and alpha-shape components (for pictures) and the
+    seconds the boundaries took.
+    """
+    start = time.perf_counter()
+    raw = plane.to_2d(points)
+    # outline detail below an eighth of the smallest feature never reaches a polygon
+    kept = _thin_2d(raw, settings.straighten.d_max / 8)
+    flat = raw[kept]
+    alpha = settings.alpha_factor * mean_spacing(flat)
+    components = alpha_components(flat, alpha, max(3, int(settings.min_points * len(kept) / max(len(raw), 1))))
+    seconds = time.perf_counter() - start
+    made = []
+    for shape, _ in components:
+        polygon = _straightened(orient(shape, 1.0), plane, segment, settings.straighten, raw)
+        if polygon is not None:
+            made.append(polygon)
+    return made, flat, components, seconds
 
 
 def _straightened(shape, plane: Plane, segment: int, settings: StraightenSettings,

@@ -54,25 +54,10 @@ def snap(soup: Soup, settings: SnapSettings, active: np.ndarray | None = None,
     steps = rounds = 0
     tolerance = settings.tolerance * settings.length_unit
     for rounds in range(1, settings.rounds + 1):
-        clock = time.perf_counter()
-        found, _ = find_matches(soup, settings.r_max, active)
-        if fixed is not None:
-            found = found | fixed
-        seconds["search"] += time.perf_counter() - clock
-        clock = time.perf_counter()
-        positions = soup.positions()
-        if active is None:
-            matches, local = local_prune(soup, found, positions)
-            matches, global_ = global_prune(soup, matches, positions)
-        else:
-            # only matches within the polygons around the edit can change: prune those
-            near = np.isin(soup.polygon, soup.polygon[active])
-            judged, rest = found.touching(soup, near), found.apart_from(soup, near)
-            judged, local = local_prune(soup, judged, positions)
-            judged, global_ = global_prune(soup, judged, positions, active)
-            matches = judged | rest
-        pruned = {**local, **global_, "degenerate step": pruned.get("degenerate step", 0)}
-        seconds["pruning"] += time.perf_counter() - clock
+        matches, counts, spent = search_and_prune(soup, settings.r_max, active, fixed)
+        pruned = {**counts, "degenerate step": pruned.get("degenerate step", 0)}
+        for stage, value in spent.items():
+            seconds[stage] += value
         clock = time.perf_counter()
         moved = 0.0
         # E_cur holds the vertices near where this round found them: within a round the energy
@@ -103,6 +88,33 @@ def snap(soup: Soup, settings: SnapSettings, active: np.ndarray | None = None,
     report = {"matches": matches.counts(), "pruned": pruned, "rounds": rounds, "gauss_newton_steps": steps,
               "largest_gap": largest_gap(soup, matches), "seconds": seconds}
     return SnapState(soup, matches, report)
+
+
+def search_and_prune(soup: Soup, r_max: float, active: np.ndarray | None = None,
+                     fixed: Matches | None = None) -> tuple[Matches, dict[str, int], dict[str, float]]:
+    """The pruned matches of the soup as it stands, how many each rule pruned, and the seconds spent.
+
+    With ``active`` (V,) bool only matches there are searched and pruned; ``fixed`` are kept.
+    """
+    clock = time.perf_counter()
+    found, _ = find_matches(soup, r_max, active)
+    if fixed is not None:
+        found = found | fixed
+    seconds = {"search": time.perf_counter() - clock}
+    clock = time.perf_counter()
+    positions = soup.positions()
+    if active is None:
+        matches, local = local_prune(soup, found, positions)
+        matches, global_ = global_prune(soup, matches, positions)
+    else:
+        # only matches within the polygons around the edit can change: prune those
+        near = np.isin(soup.polygon, soup.polygon[active])
+        judged, rest = found.touching(soup, near), found.apart_from(soup, near)
+        judged, local = local_prune(soup, judged, positions)
+        judged, global_ = global_prune(soup, judged, positions, active)
+        matches = judged | rest
+    seconds["pruning"] = time.perf_counter() - clock
+    return matches, {**local, **global_}, seconds
 
 
 def resnap(soup: Soup, matches: Matches, changed: np.ndarray, settings: SnapSettings) -> SnapState:

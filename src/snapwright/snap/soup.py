@@ -44,7 +44,10 @@ class Soup:
     _rings: dict = field(default_factory=dict, init=False, repr=False)   # topology never changes
 
     @classmethod
-    def from_polygons(cls, polygons: list[PlanarPolygon]) -> "Soup":
+    def from_polygons(cls, polygons: list[PlanarPolygon],
+                      references: list[np.ndarray | None] | None = None) -> "Soup":
+        """The soup of ``polygons``; each is held near ``references[i]`` ((4,) n, d; None: free)
+        or, without references, near its own plane when it came from a segment."""
         origins, axes1, axes2, reference = [], [], [], []
         xy, owner, ring_of, succ, hole, ring_polygon = [], [], [], [], [], []
         count = 0
@@ -55,7 +58,11 @@ class Soup:
             origins.append(plane.to_3d(centre)[0])
             axes1.append(plane.u)
             axes2.append(plane.v)
-            reference.append(np.r_[plane.normal, plane.offset] if polygon.segment >= 0 else np.full(4, np.nan))
+            if references is not None:
+                held = references[index]
+            else:
+                held = np.r_[plane.normal, plane.offset] if polygon.segment >= 0 else None
+            reference.append(np.full(4, np.nan) if held is None else np.asarray(held, dtype=np.float64))
             for ring, is_hole in [(polygon.exterior, False)] + [(h, True) for h in polygon.holes]:
                 ring = np.asarray(ring, dtype=np.float64) - centre
                 k = len(ring)

@@ -1,0 +1,128 @@
+"""Snapping the editable model: the soup view of its polygons, matches that outlive an edit, re-snap.
+
+The optimizer (:mod:`snapwright.snap`) numbers vertices 0..V-1 over the whole soup; an edit
+renumbers them. Matches are therefore kept in the model by stable names, (polygon id, ring,
+position), so that after an edit the matches away from it carry over and only the neighbourhood
+of what changed is searched, pruned and optimized again (thesis section 5.6.4).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from snapwright.geometry import edge_use_counts
+from snapwright.io.mesh import PolygonMesh
+from snapwright.model.model import Change, Model
+from snapwright.model.ops import place_polygon
+from snapwright.snap.close import weld_soup
+from snapwright.snap.optimize import Weights
+from snapwright.snap.search import Matches
+from snapwright.snap.snapping import SnapSettings, resnap, search_and_prune
+from snapwright.snap.soup import Soup
+
+# a polygon the optimizer moved by less than this share of r_max is left exactly as it was
+STILL = 1e-9
+
+
+@dataclass(frozen=True)
+class ModelSoup:
+    soup: Soup
+    ids: list[int]                # polygon id of each soup polygon
+    vertex_names: np.ndarray      # (V, 3) polygon id, ring, position of each soup vertex
+
+    @classmethod
+    def of(cls, model: Model) -> "ModelSoup":
+        ids = sorted(model.polygons)
+        soup = Soup.from_polygons([model.planar_polygon(i) for i in ids],
+                                  [model.reference_plane(i) for i in ids])
+        first_ring = np.zeros(len(soup.ring_polygon), dtype=np.int64)
+        ring_start = np.zeros(len(soup.ring_polygon), dtype=np.int64)
+        seen: dict[int, int] = {}
+        for ring, polygon in enumerate(soup.ring_polygon.tolist()):
+            first_ring[ring] = seen.setdefault(polygon, ring)
+        starts = np.flatnonzero(np.r_[True, soup.ring[1:] != soup.ring[:-1]]) if soup.vertex_count else []
+        ring_start[soup.ring[starts]] = starts
+        names = np.column_stack([np.asarray(ids, dtype=np.int64)[soup.polygon] if ids else np.zeros(0, np.int64),
+                                 soup.ring - first_ring[soup.ring],
+                                 np.arange(soup.vertex_count) - ring_start[soup.ring]])
+        return cls(soup, ids, names.reshape(-1, 3))
+
+    def index_of(self) -> dict[tuple[int, int, int], int]:
+        return {tuple(name): v for v, name in enumerate(self.vertex_names.tolist())}
+
+    def encode(self, matches: Matches) -> dict:
+        """The matches by stable vertex names (JSON-ready)."""
+        names, ids = self.vertex_names, np.asarray(self.ids, dtype=np.int64)
+        return {"vv": np.hstack([names[matches.vv[:, 0]], names[matches.vv[:, 1]]]).tolist(),
+                "ve": np.hstack([names[matches.ve[:, 0]], names[matches.ve[:, 1]]]).tolist(),
+                "vf": np.column_stack([names[matches.vf[:, 0]], ids[matches.vf[:, 1]]]).tolist()}
+
+    def decode(self, stored: dict | None, dropped: set[int]) -> Matches:
+        """Stored matches in this soup's numbering, less those involving ``dropped`` polygons."""
+        if not stored:
+            return Matches()
+        index = self.index_of()
+        polygon_index = {pid: i for i, pid in enumerate(self.ids)}
+
+        def vertex(name) -> int | None:
+            return None if name[0] in dropped else index.get(tuple(name))
+
+        def pairs(rows, second) -> np.ndarray:
+            kept = []
+            for row in rows:
+                a, b = vertex(row[:3]), second(row[3:])
+                if a is not None and b is not None:
+                    kept.append((a, b))
+            return np.array(kept, dtype=np.int64).reshape(-1, 2)
+
+        return Matches(pairs(stored["vv"], vertex), pairs(stored["ve"], vertex),
+                       pairs(stored["vf"], lambda r: None if r[0] in dropped else polygon_index.get(r[0])))
+
+
+def snap_settings(meta: dict) -> SnapSettings:
+    weights = meta.get("weights", {})
+    return SnapSettings(float(meta["r_max"]), float(meta["length_unit"]),
+                        Weights(weights.get("snap", 1.0), weights.get("ref", 0.5), weights.get("perp", 0.01),
+                                weights.get("cur", 0.1)))
+
+
+def snap_after_edit(change: Change, changed: set[int], settings: SnapSettings, move: bool) -> None:
+    """Search, prune and (when ``move``) optimize again around the ``changed`` polygon ids.
+
+    Moved polygons are written back through ``change``; a polygon that shares its plane with
+    others gets a plane of its own when it moves. The new matches become the model's adjacency.
+    """
+    model = change.model
+    view = ModelSoup.of(model)
+    soup = view.soup
+    kept = view.decode(model.state["adjacency"], changed)
+    index = [i for i, pid in enumerate(view.ids) if pid in changed]
+    if not move:
+        active = np.isin(soup.polygon, index)
+        matches = search_and_prune(soup, settings.r_max, active, kept)[0]
+        change.put("state", "adjacency", view.encode(matches))
+        return
+    before = soup.positions()
+    state = resnap(soup, kept, np.array(index, dtype=np.int64), settings)
+    moved = np.linalg.norm(soup.positions() - before, axis=1)
+    largest = np.zeros(soup.polygon_count)
+    np.maximum.at(largest, soup.polygon, moved)
+    normals, offsets = soup.normals(), soup.offsets()
+    for i in np.flatnonzero(largest > STILL * settings.r_max):
+        place_polygon(change, view.ids[i], normals[i], float(offsets[i]),
+                      [soup.positions_of(r) for r in soup.rings_of(int(i))])
+    change.put("state", "adjacency", view.encode(state.matches))
+
+
+def closed(model: Model) -> bool:
+    """Is the model watertight by its adjacency: every edge used twice once matched vertices are welded?"""
+    if not model.polygons:
+        return False
+    view = ModelSoup.of(model)
+    matches = view.decode(model.state["adjacency"], set())
+    welded, rings = weld_soup(view.soup, matches)
+    mesh = PolygonMesh(welded, [np.array(r) for polygon in rings for r in polygon if len(r) >= 3])
+    uses = edge_use_counts(mesh).values()
+    return all(count == 2 for count in uses)

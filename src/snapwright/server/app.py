@@ -1,0 +1,365 @@
+"""The HTTP server: the project's model, its edits, history, log, cloud buffers, exports and jobs.
+
+Every route validates its input and answers bad requests with 4xx and a message naming what was
+wrong ({"detail": "..."}); an edit that fails leaves the model as it was. Paths from clients are
+never trusted: a cloud on the server is named relative to the configured data root and must
+resolve inside it; uploads are stored under names the server makes.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import re
+import tempfile
+import threading
+from pathlib import Path
+
+import numpy as np
+from fastapi import FastAPI, File, HTTPException, Query, Request, UploadFile, WebSocket, WebSocketDisconnect
+from fastapi.responses import FileResponse, JSONResponse, Response
+from fastapi.staticfiles import StaticFiles
+from pydantic import BaseModel, ConfigDict, Field
+
+from snapwright.errors import SnapwrightError
+from snapwright.io import CLOUD_EXTENSIONS, MESH_EXTENSIONS, read_cloud, write_mesh
+from snapwright.model.ops import EditError
+from snapwright.model.project import Project
+from snapwright.server.jobs import Jobs, unique_path
+
+PROJECT_SUFFIX = ".snapwright"
+UPLOAD_LIMIT = 2 * 1024 ** 3          # bytes
+POINT_ORDER_SEED = 20120620           # the budgeted subsample is the same on every request
+SAFE_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,120}$")
+
+
+class Operation(BaseModel):
+    """One edit: ``op`` names it, the other fields are its arguments (see GET /api/ops)."""
+
+    model_config = ConfigDict(extra="allow")
+    op: str = Field(description="operation name, e.g. move_vertex, sketch_polygon, connect, undo-able all")
+    snap: bool | None = Field(None, description="snap after this edit (default: the project's setting)")
+
+
+class Settings(BaseModel):
+    snapping: bool
+
+
+class ReconstructRequest(BaseModel):
+    path: str = Field(description="the cloud, relative to the server's data root")
+    params: dict = Field(default_factory=dict, description="reconstruction parameters (as the CLI's)")
+
+
+class OpenRequest(BaseModel):
+    name: str = Field(description="a project file in the server's projects folder")
+
+
+class LogEntry(BaseModel):
+    action: str = Field(min_length=1, max_length=64)
+    detail: dict = Field(default_factory=dict)
+    seconds: float = Field(0.0, ge=0, le=86400)
+
+
+class Server:
+    """The state behind the routes: the open project, the folders, the jobs."""
+
+    def __init__(self, project: Path, data_root: Path, projects: Path) -> None:
+        self.project = Project.open(project)
+        self.data_root = data_root.resolve()
+        self.projects = projects.resolve()
+        self.jobs = Jobs()
+        self.swap = threading.Lock()
+        self._order: np.ndarray | None = None
+
+    def open(self, path: Path) -> None:
+        new = Project.open(path)
+        with self.swap:
+            old, self.project, self._order = self.project, new, None
+        with old.lock:
+            old.close()
+
+    def point_order(self, count: int) -> np.ndarray:
+        if self._order is None or len(self._order) != count:
+            self._order = np.random.default_rng(POINT_ORDER_SEED).permutation(count)
+        return self._order
+
+    def inside_data_root(self, relative: str) -> Path:
+        if not relative or Path(relative).is_absolute():
+            raise HTTPException(403, f"{relative!r}: give a path relative to the data root")
+        path = (self.data_root / relative).resolve()
+        if not path.is_relative_to(self.data_root):
+            raise HTTPException(403, f"{relative!r}: outside the data root")
+        if not path.is_file():
+            raise HTTPException(404, f"{relative!r}: no such file under the data root")
+        return path
+
+
+def create_app(project: str | Path, *, data_root: str | Path | None = None,
+               projects: str | Path | None = None, static: str | Path | None = None) -> FastAPI:
+    """The app serving ``project``; clouds come from ``data_root`` (default the project's folder),
+    new projects go to ``projects`` (default the project's folder), ``static`` is the editor."""
+    project = Path(project)
+    server = Server(project, Path(data_root or project.parent), Path(projects or project.parent))
+    app = FastAPI(title="Snapwright", version="0.1.0",
+                  description="Edit a building model on its planes; every edit re-snaps and can be undone.")
+    app.state.server = server
+
+    @app.exception_handler(EditError)
+    async def _edit_error(request: Request, exc: EditError):
+        return JSONResponse({"detail": str(exc)}, status_code=exc.status)
+
+    @app.exception_handler(SnapwrightError)
+    async def _bad_input(request: Request, exc: SnapwrightError):
+        return JSONResponse({"detail": str(exc)}, status_code=422)
+
+    def current() -> Project:
+        return server.project
+
+    def model_reply(result: dict | None = None) -> dict:
+        project = current()
+        with project.lock:
+            reply = project.model_json()
+        if result is not None:
+            reply["result"] = result
+        return reply
+
+    # -- the model and its edits -----------------------------------------------------------------
+    @app.get("/api/health")
+    def health() -> dict:
+        return {"ok": True, "project": current().store.path.name}
+
+    @app.get("/api/model")
+    def get_model() -> dict:
+        return model_reply()
+
+    @app.get("/api/ops")
+    def list_ops() -> dict:
+        from snapwright.model.ops import OPERATIONS
+        return {name: (function.__doc__ or "").strip() for name, function in sorted(OPERATIONS.items())}
+
+    @app.post("/api/ops")
+    def post_op(operation: Operation) -> dict:
+        request = operation.model_dump(exclude_none=True)
+        return model_reply(current().apply(request))
+
+    @app.post("/api/undo")
+    def undo() -> dict:
+        return model_reply(current().undo())
+
+    @app.post("/api/redo")
+    def redo() -> dict:
+        return model_reply(current().redo())
+
+    @app.get("/api/history")
+    def history() -> dict:
+        return current().history()
+
+    @app.get("/api/log")
+    def get_log(after: int = Query(0, ge=0), limit: int = Query(1000, ge=1, le=100000)) -> list[dict]:
+        return current().log(limit, after)
+
+    @app.post("/api/log")
+    def post_log(entry: LogEntry) -> dict:
+        current().note(f"client:{entry.action}", entry.detail, entry.seconds)
+        return {"ok": True}
+
+    @app.get("/api/settings")
+    def get_settings() -> dict:
+        return {"snapping": current().snapping}
+
+    @app.post("/api/settings")
+    def post_settings(settings: Settings) -> dict:
+        current().set_snapping(settings.snapping)
+        return {"snapping": current().snapping}
+
+    @app.get("/api/export")
+    def export(format: str = Query("obj", description="file type: " + ", ".join(e[1:] for e in MESH_EXTENSIONS))):
+        suffix = "." + format.lower()
+        if suffix not in MESH_EXTENSIONS:
+            raise HTTPException(422, f"format {format!r}: use one of {', '.join(e[1:] for e in MESH_EXTENSIONS)}")
+        project = current()
+        with project.lock:
+            mesh = project.mesh()
+        folder = tempfile.mkdtemp(prefix="snapwright-export-")
+        path = Path(folder) / f"{project.store.path.stem}{suffix}"
+        write_mesh(mesh, path)
+        project.note("export", {"format": format, "faces": len(mesh.faces)})
+        return FileResponse(path, filename=path.name, media_type="application/octet-stream")
+
+    # -- the cloud ---------------------------------------------------------------------------------
+    def budgeted(budget: int | None) -> tuple[dict, np.ndarray | None]:
+        cloud = current().cloud()
+        points = cloud["points"]
+        if points is None:
+            raise HTTPException(404, "the project holds no point cloud")
+        index = None
+        if budget is not None and budget < len(points):
+            index = np.sort(server.point_order(len(points))[:budget])
+        return cloud, index
+
+    def buffer(array: np.ndarray, index: np.ndarray | None, dtype: str) -> Response:
+        chosen = array if index is None else array[index]
+        return Response(np.ascontiguousarray(chosen, dtype=np.dtype(dtype).newbyteorder("<")).tobytes(),
+                        media_type="application/octet-stream", headers={"X-Count": str(len(chosen))})
+
+    @app.get("/api/cloud")
+    def cloud_info() -> dict:
+        project = current()
+        cloud = project.cloud()
+        points = cloud["points"]
+        if points is None:
+            return {"points": 0}
+        return {"points": int(len(points)), "offset": _offset(points).tolist(),
+                "normals": cloud["normals"] is not None, "colors": cloud["colors"] is not None,
+                "segments": len(project.model.segments),
+                "buffers": {"points": "float32 x 3, minus offset", "normals": "float32 x 3",
+                            "colors": "uint8 x 3", "labels": "int32 (segment per point, -1 unclaimed)"}}
+
+    Budget = Query(None, ge=1, description="at most this many points (the same subset for every buffer)")
+
+    @app.get("/api/cloud/points")
+    def cloud_points(budget: int | None = Budget) -> Response:
+        cloud, index = budgeted(budget)
+        return buffer(cloud["points"] - _offset(cloud["points"]), index, "f4")
+
+    @app.get("/api/cloud/normals")
+    def cloud_normals(budget: int | None = Budget) -> Response:
+        cloud, index = budgeted(budget)
+        if cloud["normals"] is None:
+            raise HTTPException(404, "the cloud has no normals")
+        return buffer(cloud["normals"], index, "f4")
+
+    @app.get("/api/cloud/colors")
+    def cloud_colors(budget: int | None = Budget) -> Response:
+        cloud, index = budgeted(budget)
+        if cloud["colors"] is None:
+            raise HTTPException(404, "the cloud has no colours")
+        return buffer(cloud["colors"], index, "u1")
+
+    @app.get("/api/cloud/labels")
+    def cloud_labels(budget: int | None = Budget) -> Response:
+        cloud, index = budgeted(budget)
+        return buffer(cloud["labels"], index, "i4")
+
+    # -- projects and jobs -----------------------------------------------------------------------
+    @app.get("/api/projects")
+    def list_projects() -> dict:
+        return {"current": current().store.path.name,
+                "projects": sorted(p.name for p in server.projects.glob(f"*{PROJECT_SUFFIX}"))}
+
+    @app.post("/api/projects/open")
+    def open_project(request: OpenRequest) -> dict:
+        if not SAFE_NAME.match(request.name) or not request.name.endswith(PROJECT_SUFFIX):
+            raise HTTPException(422, f"{request.name!r}: a project file name (letters, digits, . _ -) ending in "
+                                     f"{PROJECT_SUFFIX}")
+        path = server.projects / request.name
+        if not path.is_file():
+            raise HTTPException(404, f"{request.name!r}: no such project")
+        server.open(path)
+        return model_reply()
+
+    def reconstruct_job(cloud_path: Path, stem: str, params: dict, cleanup: bool):
+        def work(progress) -> dict:
+            try:
+                progress("reading the cloud", 0.0)
+                cloud = read_cloud(cloud_path)
+                target = unique_path(server.projects, stem, PROJECT_SUFFIX)
+                created = Project.create(target, cloud, source=None if cleanup else cloud_path,
+                                         progress=lambda s, f: progress(s, 0.05 + 0.95 * f), **params)
+                summary = {"project": target.name, "polygons": len(created.model.polygons), "closed": created.closed}
+                created.close()
+                return summary
+            finally:
+                if cleanup:
+                    cloud_path.unlink(missing_ok=True)
+        return server.jobs.start("reconstruct", work)
+
+    def checked_params(params: dict) -> dict:
+        from dataclasses import fields
+        from snapwright.recon.pipeline import ReconstructParams
+
+        known = {f.name for f in fields(ReconstructParams)}
+        unknown = set(params) - known
+        if unknown:
+            raise HTTPException(422, f"unknown reconstruction parameter(s): {', '.join(sorted(unknown))}")
+        try:
+            ReconstructParams(**params).check()
+        except (SnapwrightError, TypeError) as exc:
+            raise HTTPException(422, f"reconstruction parameters: {exc}") from None
+        return params
+
+    @app.post("/api/jobs/reconstruct")
+    def reconstruct_path(request: ReconstructRequest) -> dict:
+        path = server.inside_data_root(request.path)
+        if path.suffix.lower() not in CLOUD_EXTENSIONS:
+            raise HTTPException(422, f"{request.path!r}: not a point cloud ({' '.join(CLOUD_EXTENSIONS)})")
+        job = reconstruct_job(path, _stem(path.name), checked_params(request.params), cleanup=False)
+        return job.snapshot()
+
+    @app.post("/api/jobs/upload")
+    async def reconstruct_upload(file: UploadFile = File(...)) -> dict:
+        suffix = Path(file.filename or "").suffix.lower()
+        if suffix not in CLOUD_EXTENSIONS:
+            raise HTTPException(422, f"{file.filename!r}: not a point cloud ({' '.join(CLOUD_EXTENSIONS)})")
+        handle = tempfile.NamedTemporaryFile(prefix="upload-", suffix=suffix, dir=server.projects, delete=False)
+        size = 0
+        with handle:
+            while chunk := await file.read(1 << 20):
+                size += len(chunk)
+                if size > UPLOAD_LIMIT:
+                    handle.close()
+                    Path(handle.name).unlink(missing_ok=True)
+                    raise HTTPException(413, f"{file.filename!r}: larger than {UPLOAD_LIMIT // 1024 ** 2} MiB")
+                handle.write(chunk)
+        if size == 0:
+            Path(handle.name).unlink(missing_ok=True)
+            raise HTTPException(422, f"{file.filename!r}: the upload is empty")
+        job = reconstruct_job(Path(handle.name), _stem(file.filename or "upload"), {}, cleanup=True)
+        return job.snapshot()
+
+    @app.get("/api/jobs")
+    def list_jobs() -> list[dict]:
+        return [job.snapshot() for job in server.jobs.all()]
+
+    @app.get("/api/jobs/{job_id}")
+    def job_status(job_id: int) -> dict:
+        job = server.jobs.get(job_id)
+        if job is None:
+            raise HTTPException(404, f"no job {job_id}")
+        return job.snapshot()
+
+    @app.websocket("/api/jobs/{job_id}/progress")
+    async def job_progress(socket: WebSocket, job_id: int) -> None:
+        await socket.accept()
+        job = server.jobs.get(job_id)
+        if job is None:
+            await socket.send_json({"error": f"no job {job_id}"})
+            await socket.close(code=4404)
+            return
+        last = None
+        try:
+            while True:
+                snapshot = job.snapshot()
+                if snapshot != last:
+                    await socket.send_json(snapshot)
+                    last = snapshot
+                if job.state in ("done", "failed"):
+                    break
+                await asyncio.sleep(0.1)
+            await socket.close()
+        except WebSocketDisconnect:
+            pass
+
+    static = Path(static) if static else Path(__file__).resolve().parents[3] / "web" / "dist"
+    if static.is_dir():
+        app.mount("/", StaticFiles(directory=static, html=True), name="editor")
+    return app
+
+
+def _offset(points: np.ndarray) -> np.ndarray:
+    """A round shift near the cloud's minimum, so float32 buffers keep millimetres."""
+    return np.floor(points.min(axis=0))
+
+
+def _stem(name: str) -> str:
+    stem = re.sub(r"[^A-Za-z0-9._-]+", "-", Path(name).stem).strip("-.") or "cloud"
+    return stem[:80]
