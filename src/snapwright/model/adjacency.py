@@ -88,41 +88,44 @@ def snap_settings(meta: dict) -> SnapSettings:
                                 weights.get("cur", 0.1)))
 
 
-def snap_after_edit(change: Change, changed: set[int], settings: SnapSettings, move: bool) -> None:
+def snap_after_edit(change: Change, changed: set[int], settings: SnapSettings, move: bool) -> bool:
     """Search, prune and (when ``move``) optimize again around the ``changed`` polygon ids.
 
     Moved polygons are written back through ``change``; a polygon that shares its plane with
     others gets a plane of its own when it moves. The new matches become the model's adjacency.
+    Returns whether the model is closed now.
     """
     model = change.model
     view = ModelSoup.of(model)
     soup = view.soup
     kept = view.decode(model.state["adjacency"], changed)
     index = [i for i, pid in enumerate(view.ids) if pid in changed]
-    if not move:
-        active = np.isin(soup.polygon, index)
-        matches = search_and_prune(soup, settings.r_max, active, kept)[0]
-        change.put("state", "adjacency", view.encode(matches))
-        return
-    before = soup.positions()
-    state = resnap(soup, kept, np.array(index, dtype=np.int64), settings)
-    moved = np.linalg.norm(soup.positions() - before, axis=1)
-    largest = np.zeros(soup.polygon_count)
-    np.maximum.at(largest, soup.polygon, moved)
-    normals, offsets = soup.normals(), soup.offsets()
-    for i in np.flatnonzero(largest > STILL * settings.r_max):
-        place_polygon(change, view.ids[i], normals[i], float(offsets[i]),
-                      [soup.positions_of(r) for r in soup.rings_of(int(i))])
-    change.put("state", "adjacency", view.encode(state.matches))
+    if move:
+        before = soup.positions()
+        matches = resnap(soup, kept, np.array(index, dtype=np.int64), settings).matches
+        moved = np.linalg.norm(soup.positions() - before, axis=1)
+        largest = np.zeros(soup.polygon_count)
+        np.maximum.at(largest, soup.polygon, moved)
+        normals, offsets = soup.normals(), soup.offsets()
+        for i in np.flatnonzero(largest > STILL * settings.r_max):
+            place_polygon(change, view.ids[i], normals[i], float(offsets[i]),
+                          [soup.positions_of(r) for r in soup.rings_of(int(i))])
+    else:
+        matches = search_and_prune(soup, settings.r_max, np.isin(soup.polygon, index), kept)[0]
+    change.put("state", "adjacency", view.encode(matches))
+    # moving keeps the rings' vertices: the soup's topology is the model's
+    return _closed(view, matches)
 
 
 def closed(model: Model) -> bool:
     """Is the model watertight by its adjacency: every edge used twice once matched vertices are welded?"""
-    if not model.polygons:
-        return False
     view = ModelSoup.of(model)
-    matches = view.decode(model.state["adjacency"], set())
+    return _closed(view, view.decode(model.state["adjacency"], set()))
+
+
+def _closed(view: ModelSoup, matches: Matches) -> bool:
+    if not view.ids:
+        return False
     welded, rings = weld_soup(view.soup, matches)
     mesh = PolygonMesh(welded, [np.array(r) for polygon in rings for r in polygon if len(r) >= 3])
-    uses = edge_use_counts(mesh).values()
-    return all(count == 2 for count in uses)
+    return all(count == 2 for count in edge_use_counts(mesh).values())

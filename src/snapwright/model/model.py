@@ -2,7 +2,9 @@
 
 Everything is kept as plain JSON-ready records so that an edit's before and after states can be
 stored, compared and restored exactly (floats survive JSON unchanged: Python writes the shortest
-repr that reads back to the same double).
+repr that reads back to the same double). Records are values: an edit replaces a record by a new
+one and never changes one in place, so before and after states can share what did not change
+without copying.
 
 Records, by kind:
 
@@ -19,7 +21,6 @@ Records, by kind:
 
 from __future__ import annotations
 
-import copy
 import json
 from typing import Any
 
@@ -62,13 +63,11 @@ class Model:
         return self.records[kind].get(key)
 
     def put(self, kind: str, key, record) -> None:
-        """Set (or with None remove) one record; the model keeps its own copy."""
-        if kind == "state":
-            self.records[kind][key] = copy.deepcopy(record)
-        elif record is None:
+        """Set (or with None remove) one record; the record must not be changed afterwards."""
+        if record is None and kind != "state":
             self.records[kind].pop(key, None)
         else:
-            self.records[kind][key] = copy.deepcopy(record)
+            self.records[kind][key] = record
 
     def canonical(self) -> str:
         """The whole model as one JSON text with sorted keys: equal texts mean equal models."""
@@ -149,9 +148,9 @@ class Change:
     def put(self, kind: str, key, record) -> None:
         entry = (kind, key)
         if entry not in self.touched:
-            self.touched[entry] = [copy.deepcopy(self.model.get(kind, key)), None]
+            self.touched[entry] = [self.model.get(kind, key), None]
         self.model.put(kind, key, record)
-        self.touched[entry][1] = copy.deepcopy(record)
+        self.touched[entry][1] = record
 
     def new_id(self, kind: str) -> int:
         counters = dict(self.model.state["counters"])

@@ -156,9 +156,10 @@ class Project:
             try:
                 touched = OPERATIONS[name](change, args, context)
                 check_polygons(change, context.scale)
+                closed_now = self._closed
                 if touched or change.changed("polygon"):
                     around = {p for p in touched | change.changed("polygon") if p in self.model.polygons}
-                    snap_after_edit(change, around, snap_settings(self.store.meta("snap")), snap)
+                    closed_now = snap_after_edit(change, around, snap_settings(self.store.meta("snap")), snap)
             except BaseException:
                 change.rollback()
                 raise
@@ -173,7 +174,7 @@ class Project:
                 apply_diff(self.model, diff, forward=False)
                 raise
             self._relabel(diff, forward=True)
-            self._closed = closed(self.model)
+            self._closed = closed_now
             return {"seq": seq, "op": name, "changed": _changed_ids(diff), "seconds": seconds}
 
     def undo(self) -> dict:

@@ -19,8 +19,9 @@ def building_with_windows(kind: str = "gable", seed: int = 0, *, rows: int = 1, 
     rectangles ``depth`` behind it. Returns the polygons and, per facade, [wall index, window indices...]."""
     polygons = polygons_from_mesh(make_building(kind, seed, details=False))
     walls = [i for i, p in enumerate(polygons) if p.label == "wall" and abs(p.plane.normal[2]) < 1e-6]
+    walls.sort(key=lambda i: -np.ptp(polygons[i].exterior_3d()[:, :2], axis=0).max())   # widest first
     groups = []
-    for wall in walls[:facades]:
+    for wall in sorted(walls[:facades]):
         face = polygons[wall]
         # the wall's frame axes are not aligned with up: place windows in (along, up) coordinates
         up = np.array([0.0, 0.0, 1.0])
@@ -28,7 +29,9 @@ def building_with_windows(kind: str = "gable", seed: int = 0, *, rows: int = 1, 
         corners = face.exterior_3d()
         origin = corners.min(axis=0)
         s_min, s_max = (corners - origin) @ along, (corners - origin) @ up
-        width, height = s_min.max() - s_min.min(), min(s_max.max() - s_max.min(), 3.0 * rows)
+        # windows stay below the lowest corner above the base (a gable end's eaves)
+        levels = np.unique(np.round(s_max, 6))
+        width, height = s_min.max() - s_min.min(), min(levels[1] - levels[0], 3.0 * rows)
         recessed = Plane(face.plane.normal, face.plane.offset - depth)
         group = [wall]
         for row in range(rows):
