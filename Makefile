@@ -24,6 +24,7 @@ bench: $(STAMP)
 	$(PY) bench/bench_read_laz.py
 	$(PY) bench/bench_reconstruct.py
 	$(PY) bench/bench_snap.py
+	$(PY) bench/bench_edit_api.py
 
 # accuracy against ground truth (minutes, not part of `make bench`'s speed figures)
 accept: $(STAMP)

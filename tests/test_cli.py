@@ -52,7 +52,7 @@ def test_evaluate_needs_exactly_one_reference(tmp_path):
 def test_demo_writes_its_results(tmp_path):
     result = snapwright("demo", "-o", str(tmp_path / "demo"))
     assert result.returncode == 0, result.stderr
-    for name in ("scan.ply", "truth.obj", "soup.obj", "model.obj", "report.json", "debug"):
+    for name in ("scan.ply", "truth.obj", "soup.obj", "model.obj", "report.json", "debug", "demo.snapwright"):
         assert (tmp_path / "demo" / name).exists()
         assert str(tmp_path / "demo" / name) in result.stdout
     report = json.loads((tmp_path / "demo" / "report.json").read_text())
@@ -62,7 +62,39 @@ def test_demo_writes_its_results(tmp_path):
     assert report["snapped"] and report["snapping"]["ground_added"]
 
 
-@pytest.mark.parametrize("command", ["info", "synth", "evaluate", "demo"])
+def test_project_create_info_export(tmp_path):
+    cloud, project = tmp_path / "scan.ply", tmp_path / "house.snapwright"
+    assert snapwright("synth", "gable", "-o", str(cloud), "--density", "60", "--scanners", "all",
+                      "--no-details").returncode == 0
+    made = snapwright("project", "create", str(cloud), "-o", str(project))
+    assert made.returncode == 0, made.stderr
+    assert "8 polygons" in made.stdout and "closed" in made.stdout
+    info = json.loads(snapwright("project", "info", str(project), "--json").stdout)
+    assert info["polygons"] == 8 and info["closed"] and info["points"] > 10000 and info["undo"] == 0
+    exported = snapwright("export", str(project), "-o", str(tmp_path / "house.obj"))
+    assert exported.returncode == 0, exported.stderr
+    text = snapwright("info", str(tmp_path / "house.obj")).stdout
+    assert "watertight    yes" in text
+    # the exported model imports as a project of its own, polygon for polygon
+    imported = snapwright("project", "create", str(tmp_path / "house.obj"), "-o", str(tmp_path / "again.snapwright"))
+    assert imported.returncode == 0 and "8 polygons imported" in imported.stdout and "closed" in imported.stdout
+
+
+@pytest.mark.parametrize("args, message", [
+    (["project", "create", "missing.ply", "-o", "x.snapwright"], "missing.ply: no such file"),
+    (["project", "create", "missing.ply", "-o", "x.obj"], "ends in .snapwright"),
+    (["project", "info", "nothing.snapwright"], "no such project file"),
+    (["export", "nothing.snapwright", "-o", "m.obj"], "no such project file"),
+    (["serve", "nothing.snapwright"], "no such project file"),
+    (["serve", "nothing.snapwright", "--port", "70000"], "between 0 and 65535"),
+])
+def test_project_commands_refuse_bad_input(tmp_path, args, message):
+    result = subprocess.run([sys.executable, "-m", "snapwright.cli", *args], capture_output=True, text=True,
+                            cwd=tmp_path, timeout=60)
+    assert result.returncode == 2 and message in result.stderr and "Traceback" not in result.stderr
+
+
+@pytest.mark.parametrize("command", ["info", "synth", "evaluate", "demo", "serve", "export"])
 def test_help_lists_every_option(command):
     result = snapwright(command, "--help")
     assert result.returncode == 0 and "usage: snapwright" in result.stdout

@@ -104,7 +104,8 @@ def _reconstruct(args: argparse.Namespace) -> None:
 
 
 def _project_create(args: argparse.Namespace) -> None:
-    from snapwright.io import read_cloud
+    from snapwright.io import MESH_EXTENSIONS, PolygonMesh, read_any, read_cloud, read_mesh
+    from snapwright.model import polygons_from_mesh
     from snapwright.io.progress import progress_bar
     from snapwright.model.project import Project
     from snapwright.recon import ReconstructParams
@@ -115,6 +116,13 @@ def _project_create(args: argparse.Namespace) -> None:
     if output.exists():
         raise SnapwrightError("already exists; choose another name or remove it", output)
     params = {name: getattr(args, name) for name in ReconstructParams.HELP if getattr(args, name) is not None}
+    if Path(args.cloud).suffix.lower() in MESH_EXTENSIONS and isinstance(read_any(args.cloud), PolygonMesh):
+        # a model made elsewhere: its faces become the polygons to edit, with no cloud behind them
+        project = Project.from_polygons(output, polygons_from_mesh(read_mesh(args.cloud)), r_max=params.get("r_max"))
+        print(f"{output}: {len(project.model.polygons)} polygons imported from {args.cloud}, "
+              f"{'closed' if project.closed else 'not closed'}")
+        project.close()
+        return
     cloud = read_cloud(args.cloud, voxel=args.voxel, progress=True)
     with progress_bar(100, "reconstructing", enabled=sys.stderr.isatty(), unit="%") as bar:
         done = [0.0]
@@ -266,7 +274,7 @@ def build_parser() -> argparse.ArgumentParser:
         "create", help="reconstruct a cloud into a new project",
         description="Reconstruct the cloud automatically and store cloud, segments and model in one "
                     "SQLite project file, ready for editing (snapwright serve).")
-    create.add_argument("cloud", help="the point cloud")
+    create.add_argument("cloud", help="the point cloud (or a model, .obj or .ply with faces, to edit as it is)")
     create.add_argument("-o", "--output", required=True, help="the project file to make (NAME.snapwright)")
     create.add_argument("--reference-cloud", action="store_true",
                         help="keep only the cloud's path in the project instead of a copy of its points")

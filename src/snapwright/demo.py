@@ -1,6 +1,7 @@
 """``make demo`` until the editor exists: the command-line pipeline on a bundled synthetic scan.
 
-Scan -> truth -> phase-1 reconstruction (polygon soup, report, debug pictures) -> evaluation.
+Scan -> truth -> reconstruction (polygon soup, model, report, debug pictures) -> evaluation ->
+a project file that ``snapwright serve`` opens for editing.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ from snapwright.evaluate import evaluate_against_points, evaluate_against_refere
 from snapwright.summary import describe, format_summary
 from snapwright.io import write_cloud, write_mesh
 from snapwright.model import soup_to_mesh
+from snapwright.model.project import Project
 from snapwright.recon import reconstruct
 from snapwright.synth import ScanSettings, make_building, simulate_scan
 
@@ -26,7 +28,8 @@ def run_demo(folder: Path) -> dict[str, Path]:
     truth = make_building(DEMO_BUILDING, DEMO_SEED)
     cloud = simulate_scan(truth, DEMO_SCAN)
     paths = {"cloud": folder / "scan.ply", "truth": folder / "truth.obj", "soup": folder / "soup.obj",
-             "model": folder / "model.obj", "report": folder / "report.json", "pictures": folder / "debug"}
+             "model": folder / "model.obj", "report": folder / "report.json", "pictures": folder / "debug",
+             "project": folder / "demo.snapwright"}
     write_cloud(cloud, paths["cloud"])
     write_mesh(truth, paths["truth"])
     print(format_summary(str(paths["cloud"]), describe(cloud)))
@@ -41,6 +44,9 @@ def run_demo(folder: Path) -> dict[str, Path]:
     report["model_vs_truth"] = evaluate_against_reference(result.mesh, truth, samples=50_000)
     report["scan_vs_truth"] = scan_fit
     paths["report"].write_text(json.dumps(report, indent=2))
+    for old in (paths["project"], Path(f"{paths['project']}-wal"), Path(f"{paths['project']}-shm")):
+        old.unlink(missing_ok=True)     # the demo owns its folder: a rerun starts the project afresh
+    Project.from_reconstruction(paths["project"], cloud, result, {}, source=paths["cloud"]).close()
     accuracy = report["model_vs_truth"]["model_to_reference"]
     closed = "watertight" if report["snapping"]["watertight"] else (
         f"{report['snapping']['boundary_edges']} boundary edges left open")
@@ -50,4 +56,5 @@ def run_demo(folder: Path) -> dict[str, Path]:
     print("results:")
     for name, path in paths.items():
         print(f"  {name:8s} {path.resolve()}")
+    print(f"edit the model: snapwright serve {paths['project']}")
     return paths

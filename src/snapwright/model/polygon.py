@@ -57,11 +57,31 @@ def soup_to_mesh(polygons: list[PlanarPolygon]) -> PolygonMesh:
 
 
 def polygons_from_mesh(mesh: PolygonMesh) -> list[PlanarPolygon]:
-    """One polygon per face of ``mesh`` (its plane by Newell's method), the face's group as label."""
+    """The polygons of ``mesh``: faces that share an object name and a plane are united into one
+    polygon (holes included, as Snapwright writes polygons with holes in pieces); the face's group
+    is the label."""
+    by_object: dict[str, list[int]] = {}
+    for index, name in enumerate(mesh.objects):
+        by_object.setdefault(name or f"face {index}", []).append(index)
+    tolerance = 1e-6 * max(float(np.ptp(mesh.vertices, axis=0).max()), 1e-300) if len(mesh.vertices) else 0.0
     polygons = []
-    for face, group in zip(mesh.faces, mesh.groups):
-        ring = mesh.vertices[face]
-        normal = newell_normal(ring)
-        plane = Plane(normal, float(normal @ ring.mean(axis=0)))
-        polygons.append(PlanarPolygon(plane, plane.to_2d(ring), [], -1, group if group in LABELS else ""))
+    for faces in by_object.values():
+        first = mesh.vertices[mesh.faces[faces[0]]]
+        normal = newell_normal(first)
+        plane = Plane(normal, float(normal @ first.mean(axis=0)))
+        label = mesh.groups[faces[0]] if mesh.groups[faces[0]] in LABELS else ""
+        corners = np.concatenate([mesh.vertices[mesh.faces[f]] for f in faces])
+        united = None
+        if len(faces) > 1 and np.abs(plane.distance(corners)).max() <= tolerance:
+            united = shapely.union_all([shapely.Polygon(plane.to_2d(mesh.vertices[mesh.faces[f]])) for f in faces])
+        if isinstance(united, shapely.Polygon) and united.is_valid and not united.is_empty:
+            united = orient(united, 1.0)
+            polygons.append(PlanarPolygon(plane, np.asarray(united.exterior.coords)[:-1],
+                                          [np.asarray(h.coords)[:-1] for h in united.interiors], -1, label))
+            continue
+        for f in faces:
+            ring = mesh.vertices[mesh.faces[f]]
+            normal = newell_normal(ring)
+            own = Plane(normal, float(normal @ ring.mean(axis=0)))
+            polygons.append(PlanarPolygon(own, own.to_2d(ring), [], -1, label))
     return polygons

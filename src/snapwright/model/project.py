@@ -56,11 +56,18 @@ class Project:
         reconstruction = reconstruct(cloud, progress=progress, **params)
         if progress:
             progress("writing the project", 0.97)
-        project = cls._new(path, lambda store: _write_reconstruction(store, cloud, reconstruction, params, source,
-                                                                     embed_cloud))
+        project = cls.from_reconstruction(path, cloud, reconstruction, params, source=source,
+                                          embed_cloud=embed_cloud)
         if progress:
             progress("done", 1.0)
         return project
+
+    @classmethod
+    def from_reconstruction(cls, path: str | os.PathLike, cloud: PointCloud, reconstruction, params: dict,
+                            *, source: str | os.PathLike | None = None, embed_cloud: bool = True) -> "Project":
+        """A project of a reconstruction already made from ``cloud`` with ``params``."""
+        return cls._new(path, lambda store: _write_reconstruction(store, cloud, reconstruction, params, source,
+                                                                  embed_cloud))
 
     @classmethod
     def from_polygons(cls, path: str | os.PathLike, polygons: list[PlanarPolygon],
