@@ -34,6 +34,7 @@ def roundtrip(project: Project, request: dict) -> dict:
     after = project.model.canonical()
     closed_after = project.closed
     assert after != before, f"{request['op']} changed nothing"
+    assert project.store.load_model().canonical() == after      # the file holds what the editor shows
     project.undo()
     assert project.model.canonical() == before
     assert project.closed == closed_before
@@ -371,3 +372,18 @@ def test_split_segment_separates_parallel_structures(scanned, tmp_path):
     assert np.array_equal(project.cloud()["labels"], labels)
     project.close()
     assert np.array_equal(Project.open(path).cloud()["labels"], labels)
+
+
+def test_a_change_of_sign_of_zero_is_recorded_and_undone():
+    """Python's == says -0.0 == 0.0; the stored model and the undo record must not."""
+    from snapwright.model.model import Change, Model
+    model = Model()
+    model.put("plane", 0, {"id": 0, "normal": [-1.0, 0.0, 0.0], "offset": 0.0, "segment": -1})
+    before = model.canonical()
+    change = Change(model)
+    change.put("plane", 0, {"id": 0, "normal": [-1.0, -0.0, 0.0], "offset": 0.0, "segment": -1})
+    diff = change.diff()
+    assert len(diff["records"]) == 1 and change.changed("plane") == {0}
+    from snapwright.model.model import apply_diff
+    apply_diff(model, diff, forward=False)
+    assert model.canonical() == before

@@ -169,10 +169,15 @@ class Change:
         """{"records": [[kind, key, before, after], ...] (records that ended as they began left out),
         "relabel": [[points, before, after], ...]}."""
         return {"records": [[kind, key, before, after] for (kind, key), (before, after) in self.touched.items()
-                            if before != after], "relabel": self.relabelled}
+                            if not _same(before, after)], "relabel": self.relabelled}
 
     def changed(self, kind: str) -> set:
-        return {key for (k, key), (before, after) in self.touched.items() if k == kind and before != after}
+        return {key for (k, key), (before, after) in self.touched.items() if k == kind and not _same(before, after)}
+
+
+def _same(before, after) -> bool:
+    """Equal as stored: Python's == takes -0.0 for 0.0 and 1 for 1.0, their JSON texts differ."""
+    return before is after or json.dumps(before, sort_keys=True) == json.dumps(after, sort_keys=True)
 
 
 def apply_diff(model: Model, diff: dict, forward: bool) -> None:
