@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from snapwright.geometry import edge_use_counts
 from snapwright.io.mesh import PolygonMesh
@@ -33,8 +34,9 @@ class ModelSoup:
     vertex_names: np.ndarray      # (V, 3) polygon id, ring, position of each soup vertex
 
     @classmethod
-    def of(cls, model: Model) -> "ModelSoup":
-        ids = sorted(model.polygons)
+    def of(cls, model: Model, ids: list[int] | None = None) -> "ModelSoup":
+        """The soup of the model's polygons (or of those ``ids``, in that order)."""
+        ids = sorted(model.polygons) if ids is None else list(ids)
         soup = Soup.from_polygons([model.planar_polygon(i) for i in ids],
                                   [model.reference_plane(i) for i in ids])
         first_ring = np.zeros(len(soup.ring_polygon), dtype=np.int64)
@@ -91,18 +93,27 @@ def snap_settings(meta: dict) -> SnapSettings:
 def snap_after_edit(change: Change, changed: set[int], settings: SnapSettings, move: bool) -> bool:
     """Search, prune and (when ``move``) optimize again around the ``changed`` polygon ids.
 
-    Moved polygons are written back through ``change``; a polygon that shares its plane with
-    others gets a plane of its own when it moves. The new matches become the model's adjacency.
+    Only the neighbourhood takes part: polygons with a vertex within 2 r_max of a changed one
+    (those may move) and the polygons matched to them (held where they are). Moved polygons are
+    written back through ``change``; a polygon that shares its plane with others gets a plane of
+    its own when it moves. The new matches there replace the old ones in the model's adjacency.
     Returns whether the model is closed now.
     """
     model = change.model
-    view = ModelSoup.of(model)
+    whole = ModelSoup.of(model)
+    stored = model.state["adjacency"] or {"vv": [], "ve": [], "vf": []}
+    kept = whole.decode(stored, changed)
+    nearby = _near(whole, [i for i, pid in enumerate(whole.ids) if pid in changed], 2 * settings.r_max)
+    pairs = _polygon_pairs(whole, kept)
+    partners = nearby | set(pairs[np.isin(pairs[:, 0], list(nearby)), 1].tolist())
+    subset = sorted(whole.ids[i] for i in partners)
+    view = whole if len(subset) == len(whole.ids) else ModelSoup.of(model, subset)
     soup = view.soup
-    kept = view.decode(model.state["adjacency"], changed)
-    index = [i for i, pid in enumerate(view.ids) if pid in changed]
+    local = view.decode(stored, changed)
+    index = np.array([i for i, pid in enumerate(view.ids) if pid in changed], dtype=np.int64)
     if move:
         before = soup.positions()
-        matches = resnap(soup, kept, np.array(index, dtype=np.int64), settings).matches
+        matches = resnap(soup, local, index, settings).matches
         moved = np.linalg.norm(soup.positions() - before, axis=1)
         largest = np.zeros(soup.polygon_count)
         np.maximum.at(largest, soup.polygon, moved)
@@ -111,10 +122,34 @@ def snap_after_edit(change: Change, changed: set[int], settings: SnapSettings, m
             place_polygon(change, view.ids[i], normals[i], float(offsets[i]),
                           [soup.positions_of(r) for r in soup.rings_of(int(i))])
     else:
-        matches = search_and_prune(soup, settings.r_max, np.isin(soup.polygon, index), kept)[0]
-    change.put("state", "adjacency", view.encode(matches))
-    # moving keeps the rings' vertices: the soup's topology is the model's
-    return _closed(view, matches)
+        matches = search_and_prune(soup, settings.r_max, np.isin(soup.polygon, index), local)[0]
+    inside = set(subset)
+    adjacency = view.encode(matches)
+    for kind in ("vv", "ve", "vf"):
+        adjacency[kind] += [row for row in stored[kind] if not (row[0] in inside and row[3] in inside)]
+    change.put("state", "adjacency", adjacency)
+    # moving keeps the rings' vertices: the whole soup's topology is the model's
+    return _closed(whole, whole.decode(adjacency, set()))
+
+
+def _near(view: ModelSoup, seeds: list[int], radius: float) -> set[int]:
+    """Soup polygons with a vertex within ``radius`` of a vertex of the ``seeds`` polygons."""
+    soup = view.soup
+    if not seeds:
+        return set()
+    positions = soup.positions()
+    mine = np.flatnonzero(np.isin(soup.polygon, seeds))
+    hits = cKDTree(positions).query_ball_point(positions[mine], radius, return_sorted=False)
+    vertices = np.concatenate([np.asarray(h, dtype=np.int64) for h in hits])
+    return set(np.unique(soup.polygon[vertices]).tolist()) | set(seeds)
+
+
+def _polygon_pairs(view: ModelSoup, matches: Matches) -> np.ndarray:
+    """(K, 2) soup polygons joined by a match, both ways round."""
+    soup = view.soup
+    pairs = np.concatenate([soup.polygon[matches.vv], soup.polygon[matches.ve],
+                            np.column_stack([soup.polygon[matches.vf[:, 0]], matches.vf[:, 1]])])
+    return np.concatenate([pairs, pairs[:, ::-1]])
 
 
 def closed(model: Model) -> bool:

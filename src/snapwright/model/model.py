@@ -41,6 +41,7 @@ class Model:
         self.records["state"] = {"selection": None, "adjacency": None,
                                  "counters": {"plane": 0, "polygon": 0, "segment": 0}}
         self._planes: dict[int, tuple[tuple, Plane]] = {}   # frames cost a little: keep them per plane
+        self._json: dict[tuple[str, int], tuple] = {}        # the API's view of each record, kept with it
 
     # -- records -------------------------------------------------------------------------------
     @property
@@ -114,19 +115,38 @@ class Model:
 
     # -- the API's view ------------------------------------------------------------------------
     def to_json(self, closed: bool) -> dict:
-        planes = [{"id": k, "normal": p["normal"], "offset": p["offset"], "segment": p["segment"],
-                   "origin": self.plane(k).origin.tolist(), "u": self.plane(k).u.tolist(),
-                   "v": self.plane(k).v.tolist()} for k, p in sorted(self.planes.items())]
-        polygons = []
-        for k, p in sorted(self.polygons.items()):
-            rings = self.rings_3d(k)
-            polygons.append({"id": k, "plane": p["plane"], "outer": p["outer"], "holes": p["holes"],
-                             "vertices3d": rings[0].tolist(), "holes3d": [r.tolist() for r in rings[1:]],
-                             "parent": p["parent"], "label": p["label"], "segment": p["segment"],
-                             "side_of": p["side_of"]})
+        """The model as the API gives it (GET /api/model); the entries are shared: read, do not change."""
+        planes = [self._plane_json(k) for k in sorted(self.planes)]
+        polygons = [self._polygon_json(k) for k in sorted(self.polygons)]
         segments = [{"id": k, **s} for k, s in sorted(self.segments.items())]
         return {"planes": planes, "polygons": polygons, "segments": segments,
                 "selection": self.state["selection"], "closed": bool(closed)}
+
+    # records are never changed in place, so an entry made for the same record objects still holds
+    def _plane_json(self, k: int) -> dict:
+        record = self.planes[k]
+        cached = self._json.get(("plane", k))
+        if cached is None or cached[0] is not record:
+            plane = self.plane(k)
+            cached = (record, {"id": k, "normal": record["normal"], "offset": record["offset"],
+                               "segment": record["segment"], "origin": plane.origin.tolist(),
+                               "u": plane.u.tolist(), "v": plane.v.tolist()})
+            self._json[("plane", k)] = cached
+        return cached[1]
+
+    def _polygon_json(self, k: int) -> dict:
+        record = self.polygons[k]
+        plane_record = self.planes[record["plane"]]
+        cached = self._json.get(("polygon", k))
+        if cached is None or cached[0] is not record or cached[1] is not plane_record:
+            rings = self.rings_3d(k)
+            cached = (record, plane_record,
+                      {"id": k, "plane": record["plane"], "outer": record["outer"], "holes": record["holes"],
+                       "vertices3d": rings[0].tolist(), "holes3d": [r.tolist() for r in rings[1:]],
+                       "parent": record["parent"], "label": record["label"], "segment": record["segment"],
+                       "side_of": record["side_of"]})
+            self._json[("polygon", k)] = cached
+        return cached[2]
 
 
 class Change:

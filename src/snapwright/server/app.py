@@ -9,6 +9,7 @@ resolve inside it; uploads are stored under names the server makes.
 from __future__ import annotations
 
 import asyncio
+import json
 import re
 import tempfile
 import threading
@@ -114,13 +115,15 @@ def create_app(project: str | Path, *, data_root: str | Path | None = None,
     def current() -> Project:
         return server.project
 
-    def model_reply(result: dict | None = None) -> dict:
+    def model_reply(result: dict | None = None) -> Response:
+        """The model as JSON, written directly: FastAPI's generic encoder costs more than the edit."""
         project = current()
         with project.lock:
-            reply = project.model_json()
-        if result is not None:
-            reply["result"] = result
-        return reply
+            reply = dict(project.model_json())
+            if result is not None:
+                reply["result"] = result
+            text = json.dumps(reply)
+        return Response(text, media_type="application/json")
 
     # -- the model and its edits -----------------------------------------------------------------
     @app.get("/api/health")
@@ -128,7 +131,7 @@ def create_app(project: str | Path, *, data_root: str | Path | None = None,
         return {"ok": True, "project": current().store.path.name}
 
     @app.get("/api/model")
-    def get_model() -> dict:
+    def get_model() -> Response:
         return model_reply()
 
     @app.get("/api/ops")
@@ -137,16 +140,16 @@ def create_app(project: str | Path, *, data_root: str | Path | None = None,
         return {name: (function.__doc__ or "").strip() for name, function in sorted(OPERATIONS.items())}
 
     @app.post("/api/ops")
-    def post_op(operation: Operation) -> dict:
+    def post_op(operation: Operation) -> Response:
         request = operation.model_dump(exclude_none=True)
         return model_reply(current().apply(request))
 
     @app.post("/api/undo")
-    def undo() -> dict:
+    def undo() -> Response:
         return model_reply(current().undo())
 
     @app.post("/api/redo")
-    def redo() -> dict:
+    def redo() -> Response:
         return model_reply(current().redo())
 
     @app.get("/api/history")
@@ -247,7 +250,7 @@ def create_app(project: str | Path, *, data_root: str | Path | None = None,
                 "projects": sorted(p.name for p in server.projects.glob(f"*{PROJECT_SUFFIX}"))}
 
     @app.post("/api/projects/open")
-    def open_project(request: OpenRequest) -> dict:
+    def open_project(request: OpenRequest) -> Response:
         if not SAFE_NAME.match(request.name) or not request.name.endswith(PROJECT_SUFFIX):
             raise HTTPException(422, f"{request.name!r}: a project file name (letters, digits, . _ -) ending in "
                                      f"{PROJECT_SUFFIX}")

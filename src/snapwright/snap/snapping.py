@@ -53,11 +53,15 @@ def snap(soup: Soup, settings: SnapSettings, active: np.ndarray | None = None,
     matches = Matches()
     steps = rounds = 0
     tolerance = settings.tolerance * settings.length_unit
+    settled = False
     for rounds in range(1, settings.rounds + 1):
-        matches, counts, spent = search_and_prune(soup, settings.r_max, active, fixed)
-        pruned = {**counts, "degenerate step": pruned.get("degenerate step", 0)}
+        found, counts, spent = search_and_prune(soup, settings.r_max, active, fixed)
         for stage, value in spent.items():
             seconds[stage] += value
+        if settled and found.key() == previous:
+            break     # the last round converged and the search finds nothing new: stable
+        matches = found
+        pruned = {**counts, "degenerate step": pruned.get("degenerate step", 0)}
         clock = time.perf_counter()
         moved = 0.0
         # E_cur holds the vertices near where this round found them: within a round the energy
@@ -70,10 +74,7 @@ def snap(soup: Soup, settings: SnapSettings, active: np.ndarray | None = None,
             if moved < tolerance:
                 break
         seconds["optimization"] += time.perf_counter() - clock
-        key = matches.key()
-        if key == previous and moved < tolerance:
-            break
-        previous = key
+        settled, previous = moved < tolerance, matches.key()
     clock = time.perf_counter()
     closing = Weights(settings.weights.snap * CLOSING_WEIGHT, settings.weights.ref, settings.weights.perp,
                       settings.weights.cur, settings.weights.right_angle_window_degrees)
