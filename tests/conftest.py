@@ -30,3 +30,21 @@ def cloud() -> PointCloud:
     return PointCloud(rng.uniform(-50, 50, (500, 3)) + [1000.0, 2000.0, 10.0], normals,
                       rng.integers(0, 256, (500, 3)).astype(np.uint8),
                       {"label": rng.integers(0, 6, 500).astype(np.uint8), "weight": rng.random(500)})
+
+
+@pytest.fixture
+def windowed_building(tmp_path):
+    """A closed gable house, two windows and a door connected into its front wall, as a Building."""
+    from snapwright.export import building_of_project
+    from snapwright.model.project import Project
+    from snapwright.synth.models import building_with_windows
+
+    polygons, groups = building_with_windows("gable", 0, columns=3, door=True)
+    project = Project.from_polygons(tmp_path / "windows.snapwright", polygons, r_max=0.1)
+    wall, *openings = groups[0]
+    for child in openings:
+        project.apply({"op": "connect", "child": child, "parent": wall})
+    assert project.closed
+    building = building_of_project(project, "house")
+    project.close()
+    return building

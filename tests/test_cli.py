@@ -73,6 +73,7 @@ def test_project_create_info_export(tmp_path):
     assert info["polygons"] == 8 and info["closed"] and info["points"] > 10000 and info["undo"] == 0
     exported = snapwright("export", str(project), "-o", str(tmp_path / "house.obj"))
     assert exported.returncode == 0, exported.stderr
+    assert "8 polygons (ground, roof, wall), closed" in exported.stdout
     text = snapwright("info", str(tmp_path / "house.obj")).stdout
     assert "watertight    yes" in text
     # the exported model imports as a project of its own, polygon for polygon
@@ -85,6 +86,7 @@ def test_project_create_info_export(tmp_path):
     (["project", "create", "missing.ply", "-o", "x.obj"], "ends in .snapwright"),
     (["project", "info", "nothing.snapwright"], "no such project file"),
     (["export", "nothing.snapwright", "-o", "m.obj"], "no such project file"),
+    (["export", "nothing.snapwright", "-o", "m.3ds"], "unknown model format"),
     (["serve", "nothing.snapwright"], "no such project file"),
     (["serve", "nothing.snapwright", "--port", "70000"], "between 0 and 65535"),
 ])

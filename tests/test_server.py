@@ -8,15 +8,16 @@ import socket
 import subprocess
 import sys
 import time
-from pathlib import Path
+import zipfile
 
 import httpx
 import numpy as np
 import pytest
+import trimesh
 from websockets.sync.client import connect as websocket
 
-from snapwright.io import read_mesh, write_cloud
 from snapwright.geometry import edge_use_counts
+from snapwright.io import read_mesh, write_cloud
 from snapwright.model.project import Project
 from snapwright.synth import ScanSettings, make_building, simulate_scan
 from snapwright.synth.models import building_with_windows
@@ -149,16 +150,29 @@ def test_settings_switch_snapping_off(server):
     assert client.get("/api/log").json()[-1]["action"] == "client:view"
 
 
-@pytest.mark.parametrize("fmt", ["obj", "ply"])
+@pytest.mark.parametrize("fmt", ["obj", "ply", "glb"])
 def test_export_writes_a_closed_model(server, tmp_path, fmt):
     client, *_ = server
     reply = client.get("/api/export", params={"format": fmt})
     assert reply.status_code == 200
-    path = tmp_path / f"model.{fmt}"
-    path.write_bytes(reply.content)
-    mesh = read_mesh(path)
-    assert set(edge_use_counts(mesh).values()) == {2}
+    if fmt == "obj":
+        archive = tmp_path / "model.zip"
+        archive.write_bytes(reply.content)
+        with zipfile.ZipFile(archive) as bundle:
+            assert sorted(bundle.namelist()) == ["gable.mtl", "gable.obj"]
+            bundle.extractall(tmp_path)
+        path = tmp_path / "gable.obj"
+    else:
+        path = tmp_path / f"model.{fmt}"
+        path.write_bytes(reply.content)
+    if fmt == "obj":
+        assert set(edge_use_counts(read_mesh(path)).values()) == {2}     # closed by index
+    elif fmt == "ply":
+        assert trimesh.load(path).is_watertight
+    else:
+        assert trimesh.load(path).area > 0                               # a mesh per polygon: see test_export
     assert client.get("/api/export", params={"format": "dwg"}).status_code == 422
+    assert client.get("/api/export", params={"format": "json", "offset": "1,2"}).status_code == 422
 
 
 def test_cloud_buffers(server):

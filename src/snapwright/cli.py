@@ -159,18 +159,33 @@ def _project_info(args: argparse.Namespace) -> None:
 
 
 def _export(args: argparse.Namespace) -> None:
-    from snapwright.io import MESH_EXTENSIONS, write_mesh
-    from snapwright.model.project import Project
+    from snapwright.export import FORMATS, export, load_building
 
-    if Path(args.output).suffix.lower() not in MESH_EXTENSIONS:
-        raise SnapwrightError(f"the model must be one of {' '.join(MESH_EXTENSIONS)}", args.output)
-    project = Project.open(args.project)
-    mesh = project.mesh()
-    write_mesh(mesh, args.output)
-    project.note("export", {"path": str(args.output), "faces": len(mesh.faces)})
-    print(f"{args.output}: {len(project.model.polygons)} polygons ({len(mesh.faces)} faces), "
-          f"{'closed' if project.closed else 'not closed'}")
-    project.close()
+    if Path(args.output).suffix.lower() not in FORMATS:
+        raise SnapwrightError(f"unknown model format; use one of {' '.join(FORMATS)}", args.output)
+    building = load_building(args.model)
+    export(building, args.output, crs=args.crs, offset=tuple(args.offset) if args.offset else None)
+    if Path(args.model).suffix == ".snapwright":
+        from snapwright.model.project import Project
+
+        project = Project.open(args.model)
+        project.note("export", {"path": str(args.output)})
+        project.close()
+    labels = sorted({p.label for p in building.parts})
+    print(f"{args.output}: {len(building.parts)} polygons ({', '.join(labels)}), "
+          f"{'closed' if building.closed else 'not closed'}")
+
+
+def _unfold(args: argparse.Namespace) -> None:
+    from snapwright.export import load_building
+    from snapwright.export.unfold import unfold, write_pattern
+
+    building = load_building(args.model)
+    if not building.closed:
+        raise SnapwrightError("the model is not closed: only a closed model folds back into a solid", args.model)
+    pieces = unfold(building)
+    write_pattern(pieces, args.output)
+    print(f"{args.output}: {len(pieces)} pieces for {len(building.parts)} polygons")
 
 
 def _serve(args: argparse.Namespace) -> None:
@@ -286,10 +301,26 @@ def build_parser() -> argparse.ArgumentParser:
     show.add_argument("--json", action="store_true", help="print one JSON object")
     show.set_defaults(run=_project_info)
 
-    export = commands.add_parser("export", help="write a project's current model")
-    export.add_argument("project", help="the project file")
-    export.add_argument("-o", "--output", required=True, help="the model to write (.obj or .ply)")
+    export = commands.add_parser(
+        "export", help="write a project's model for CAD, GIS and BIM tools",
+        description="Write the model with its semantic labels (given, or found: ground, roof, wall, "
+                    "window, door) and hierarchy: OBJ + MTL, PLY (triangles with labels), glTF / GLB, "
+                    "CityJSON 2.0 (.json), IFC4 (.ifc), DXF (.dxf), chosen by the output's extension.")
+    export.add_argument("model", help="a project (.snapwright) or a model file (.obj, .ply)")
+    export.add_argument("-o", "--output", required=True, help="the file to write: .obj .ply .gltf .glb .json .ifc .dxf")
+    export.add_argument("--crs", help="coordinate reference system of the coordinates (+ offset), e.g. EPSG:7415 "
+                                      "(CityJSON and IFC)")
+    export.add_argument("--offset", type=float, nargs=3, metavar=("X", "Y", "Z"),
+                        help="added to every coordinate: the model's origin in the reference system")
     export.set_defaults(run=_export)
+
+    unfolding = commands.add_parser(
+        "unfold", help="a cut pattern of a closed model: pieces to print, cut, fold and glue",
+        description="Cut the model along a spanning tree of its faces into few flat pieces that do not "
+                    "overlap; cut lines, dashed fold lines and glue tabs.")
+    unfolding.add_argument("model", help="a project (.snapwright) or a closed model file (.obj, .ply)")
+    unfolding.add_argument("-o", "--output", required=True, help="the pattern to write: .svg or .dxf")
+    unfolding.set_defaults(run=_unfold)
 
     serve = commands.add_parser("serve", help="serve a project to the browser editor",
                                 description="The HTTP + WebSocket API (OpenAPI schema at /docs and /openapi.json).")

@@ -178,9 +178,7 @@ def convex_pieces(flat: np.ndarray, ring_ends: list[int]) -> list[np.ndarray]:
     convex (Hertel-Mehlhorn), so neighbours sharing the polygon's edges see no T-junctions.
     """
     flat = np.asarray(flat, dtype=np.float64)
-    triangles = np.asarray(mapbox_earcut.triangulate_float64(
-        flat, np.asarray(ring_ends, dtype=np.uint32)), dtype=np.int64).reshape(-1, 3)
-    pieces = _split_at_collinear_vertices([list(t) for t in triangles], flat)
+    pieces = [list(t) for t in conforming_triangles(flat, ring_ends)]
     merged = True
     while merged:
         merged = False
@@ -199,6 +197,15 @@ def convex_pieces(flat: np.ndarray, ring_ends: list[int]) -> list[np.ndarray]:
                 merged = True
                 break
     return [np.asarray(p, dtype=np.int64) for p in pieces]
+
+
+def conforming_triangles(flat: np.ndarray, ring_ends: list[int]) -> np.ndarray:
+    """(T, 3) indices into ``flat`` (exterior, then holes) covering the polygon, every vertex a
+    corner of the triangles it touches (ear clipping, split where a side runs over a vertex)."""
+    flat = np.asarray(flat, dtype=np.float64)
+    triangles = np.asarray(mapbox_earcut.triangulate_float64(
+        flat, np.asarray(ring_ends, dtype=np.uint32)), dtype=np.int64).reshape(-1, 3)
+    return np.array(_split_at_collinear_vertices([list(t) for t in triangles], flat), dtype=np.int64).reshape(-1, 3)
 
 
 def _split_at_collinear_vertices(triangles: list[list[int]], flat: np.ndarray) -> list[list[int]]:

@@ -13,6 +13,7 @@ import json
 import re
 import tempfile
 import threading
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -22,7 +23,8 @@ from fastapi.staticfiles import StaticFiles
 from pydantic import BaseModel, ConfigDict, Field
 
 from snapwright.errors import SnapwrightError
-from snapwright.io import CLOUD_EXTENSIONS, MESH_EXTENSIONS, read_cloud, write_mesh
+from snapwright.export import FORMATS, building_of_project, export
+from snapwright.io import CLOUD_EXTENSIONS, read_cloud
 from snapwright.model.ops import EditError
 from snapwright.model.project import Project
 from snapwright.server.jobs import Jobs, unique_path
@@ -175,17 +177,34 @@ def create_app(project: str | Path, *, data_root: str | Path | None = None,
         return {"snapping": current().snapping}
 
     @app.get("/api/export")
-    def export(format: str = Query("obj", description="file type: " + ", ".join(e[1:] for e in MESH_EXTENSIONS))):
+    def export_model(format: str = Query("obj", description="file type: " + ", ".join(e[1:] for e in FORMATS)),
+                     crs: str | None = Query(None, description="reference system, e.g. EPSG:7415"),
+                     offset: str | None = Query(None, description="x,y,z added to every coordinate")):
+        """The model as a file; OBJ comes zipped with its MTL."""
         suffix = "." + format.lower()
-        if suffix not in MESH_EXTENSIONS:
-            raise HTTPException(422, f"format {format!r}: use one of {', '.join(e[1:] for e in MESH_EXTENSIONS)}")
+        if suffix not in FORMATS:
+            raise HTTPException(422, f"format {format!r}: use one of {', '.join(e[1:] for e in FORMATS)}")
+        shift = None
+        if offset is not None:
+            try:
+                shift = tuple(float(v) for v in offset.split(","))
+            except ValueError:
+                shift = ()
+            if len(shift) != 3 or not all(np.isfinite(shift)):
+                raise HTTPException(422, f"offset {offset!r}: give x,y,z")
         project = current()
         with project.lock:
-            mesh = project.mesh()
-        folder = tempfile.mkdtemp(prefix="snapwright-export-")
-        path = Path(folder) / f"{project.store.path.stem}{suffix}"
-        write_mesh(mesh, path)
-        project.note("export", {"format": format, "faces": len(mesh.faces)})
+            building = building_of_project(project)
+        folder = Path(tempfile.mkdtemp(prefix="snapwright-export-"))
+        path = folder / f"{building.name}{suffix}"
+        export(building, path, crs=crs, offset=shift)
+        project.note("export", {"format": format, "polygons": len(building.parts)})
+        if suffix == ".obj":
+            bundle = folder / f"{building.name}.zip"
+            with zipfile.ZipFile(bundle, "w", zipfile.ZIP_DEFLATED) as archive:
+                for written in (path, path.with_suffix(".mtl")):
+                    archive.write(written, written.name)
+            path = bundle
         return FileResponse(path, filename=path.name, media_type="application/octet-stream")
 
     # -- the cloud ---------------------------------------------------------------------------------

@@ -14,9 +14,12 @@ from snapwright.synth.buildings import make_building
 
 
 def building_with_windows(kind: str = "gable", seed: int = 0, *, rows: int = 1, columns: int = 2,
-                          depth: float = 0.25, facades: int = 1) -> tuple[list[PlanarPolygon], list[list[int]]]:
-    """The bare building's faces and, on each of the first ``facades`` walls, a grid of window
-    rectangles ``depth`` behind it. Returns the polygons and, per facade, [wall index, window indices...]."""
+                          depth: float = 0.25, facades: int = 1,
+                          door: bool = False) -> tuple[list[PlanarPolygon], list[list[int]]]:
+    """The bare building's faces and, on each of the widest ``facades`` walls, a grid of window
+    rectangles ``depth`` behind it (with ``door``, the first facade's lower right window is an
+    unlabelled door rectangle from 0.1 m above the ground instead). Returns the polygons and, per
+    facade, [wall index, window indices...]."""
     polygons = polygons_from_mesh(make_building(kind, seed, details=False))
     walls = [i for i, p in enumerate(polygons) if p.label == "wall" and abs(p.plane.normal[2]) < 1e-6]
     walls.sort(key=lambda i: -np.ptp(polygons[i].exterior_3d()[:, :2], axis=0).max())   # widest first
@@ -40,9 +43,12 @@ def building_with_windows(kind: str = "gable", seed: int = 0, *, rows: int = 1, 
                 u1 = s_min.min() + width * (column + 0.75) / columns
                 v0 = s_max.min() + height * (row + 0.3) / rows
                 v1 = s_max.min() + height * (row + 0.7) / rows
+                is_door = door and not groups and row == 0 and column == columns - 1
+                if is_door:
+                    v0, v1 = s_max.min() + 0.1, s_max.min() + 0.1 + min(2.1, 0.8 * height)
                 ring = np.array([origin + along * u + up * v for u, v in ((u0, v0), (u1, v0), (u1, v1), (u0, v1))])
                 ring -= depth * face.plane.normal
-                polygons.append(PlanarPolygon(recessed, recessed.to_2d(ring), [], -1, "window"))
+                polygons.append(PlanarPolygon(recessed, recessed.to_2d(ring), [], -1, "" if is_door else "window"))
                 group.append(len(polygons) - 1)
         groups.append(group)
     return polygons, groups
