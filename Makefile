@@ -3,6 +3,13 @@ PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
+# cjval, the official CityJSON validator (Rust), built once into .tools for the CityJSON export tests
+CJVAL  := .tools/bin/cjval
+CJVAL_VERSION := 0.10.0
+CARGO  ?= cargo
+# the Khronos glTF validator (npm), for the glTF export tests
+GLTF_VALIDATOR := .tools/node_modules/gltf-validator
+GLTF_VALIDATOR_VERSION := 2.0.0-dev.3.10
 
 .PHONY: setup demo test bench accept bench-peer clean
 
@@ -14,10 +21,16 @@ $(STAMP): pyproject.toml
 
 setup: $(STAMP)
 
+$(CJVAL):
+	$(CARGO) install cjval --version $(CJVAL_VERSION) --features build-binary --root .tools --locked
+
+$(GLTF_VALIDATOR):
+	npm install --silent --no-audit --no-fund --prefix .tools gltf-validator@$(GLTF_VALIDATOR_VERSION)
+
 demo: $(STAMP)
 	$(VENV)/bin/snapwright demo -o demo-output
 
-test: $(STAMP)
+test: $(STAMP) $(CJVAL) $(GLTF_VALIDATOR)
 	$(PY) -m pytest
 
 bench: $(STAMP)
@@ -48,4 +61,4 @@ bench-peer: $(STAMP) $(POLYFIT)
 	$(PY) bench/bench_peer.py --polyfit $(POLYFIT) $(ARGS)
 
 clean:
-	rm -rf $(VENV) demo-output bench/out
+	rm -rf $(VENV) demo-output bench/out .tools

@@ -132,6 +132,34 @@ def snap_after_edit(change: Change, changed: set[int], settings: SnapSettings, m
     return _closed(whole, whole.decode(adjacency, set()))
 
 
+def coincident_matches(soup: Soup, tolerance: float) -> Matches:
+    """Matches of a soup that is already welded: vertices of different polygons on one spot, and
+    vertices lying on another polygon's edge (a T-junction the welding made conforming).
+
+    A closed model read back from its own mesh keeps exactly its welds this way; the adjacency
+    search would judge them afresh and, on real data with short edges, drop a few.
+    """
+    positions = soup.positions()
+    tree = cKDTree(positions)
+    pairs = tree.query_pairs(tolerance, output_type="ndarray")
+    vv = pairs[soup.polygon[pairs[:, 0]] != soup.polygon[pairs[:, 1]]] if len(pairs) else np.zeros((0, 2), np.int64)
+    start, end = positions, positions[soup.succ]
+    half = np.linalg.norm(end - start, axis=1) / 2
+    ve = []
+    for edge, near in enumerate(tree.query_ball_point((start + end) / 2, half + tolerance, return_sorted=False)):
+        near = np.asarray(near, dtype=np.int64)
+        near = near[soup.polygon[near] != soup.polygon[edge]]
+        if not len(near):
+            continue
+        along = end[edge] - start[edge]
+        length2 = float(along @ along)
+        t = (positions[near] - start[edge]) @ along / max(length2, 1e-300)
+        gap = np.linalg.norm(positions[near] - start[edge] - t[:, None] * along, axis=1)
+        inside = (gap <= tolerance) & (t * np.sqrt(length2) > tolerance) & ((1 - t) * np.sqrt(length2) > tolerance)
+        ve += [(int(v), edge) for v in near[inside]]
+    return Matches(vv.astype(np.int64), np.array(ve, dtype=np.int64).reshape(-1, 2), np.zeros((0, 2), np.int64))
+
+
 def _near(view: ModelSoup, seeds: list[int], radius: float) -> set[int]:
     """Soup polygons with a vertex within ``radius`` of a vertex of the ``seeds`` polygons."""
     soup = view.soup

@@ -19,7 +19,7 @@ from snapwright.errors import SnapwrightError
 from snapwright.io.mesh import PolygonMesh
 from snapwright.io.pointcloud import PointCloud
 from snapwright.labels import LABELS
-from snapwright.model.adjacency import ModelSoup, closed, snap_after_edit, snap_settings
+from snapwright.model.adjacency import ModelSoup, closed, coincident_matches, snap_after_edit, snap_settings
 from snapwright.model import PlanarPolygon
 from snapwright.model.model import Change, Model, apply_diff
 from snapwright.model.ops import OPERATIONS, EditContext, EditError, check_polygons, new_plane, new_polygon
@@ -28,6 +28,7 @@ from snapwright.snap.close import weld_soup
 from snapwright.snap.snapping import search_and_prune
 
 Progress = Callable[[str, float], None]
+COINCIDENT = 1e-4   # x r_max: corners this close are one corner of a welded model
 
 
 class Project:
@@ -86,7 +87,7 @@ class Project:
 
         def fill(store: Store) -> None:
             store.set_meta("snap", _snap_meta(r_max, diagonal))
-            _write_model(store, _initial_model([], polygons, r_max), {"polygons": len(polygons)}, 0.0)
+            _write_model(store, _initial_model([], polygons, r_max, search=True), {"polygons": len(polygons)}, 0.0)
         return cls._new(path, fill)
 
     @classmethod
@@ -302,8 +303,9 @@ def _snap_meta(r_max: float, diagonal: float, params=None) -> dict:
                         "cur": params.lambda_cur}}
 
 
-def _initial_model(segment_planes: list, polygons: list[PlanarPolygon], r_max: float) -> Model:
-    """Segments with a plane each, every polygon on a plane of its own, and their matches."""
+def _initial_model(segment_planes: list, polygons: list[PlanarPolygon], r_max: float, search: bool) -> Model:
+    """Segments with a plane each, every polygon on a plane of its own, and their matches: those
+    of corners on one spot and, with ``search``, what the adjacency search finds."""
     model = Model()
     change = Change(model)
     for k, plane in enumerate(segment_planes):
@@ -317,8 +319,20 @@ def _initial_model(segment_planes: list, polygons: list[PlanarPolygon], r_max: f
         new_polygon(change, plane_id, rings, segment=polygon.segment,
                     label=polygon.label if polygon.label in LABELS else "")
     view = ModelSoup.of(model)
-    change.put("state", "adjacency", view.encode(search_and_prune(view.soup, r_max)[0]))
+    # corners that already meet (a welded, closed model) keep meeting; the search adds what is near
+    matches = coincident_matches(view.soup, COINCIDENT * r_max)
+    if search:
+        matches = matches | search_and_prune(view.soup, r_max, fixed=matches)[0]
+    change.put("state", "adjacency", view.encode(matches))
     return model
+
+
+def model_polygons_of(reconstruction) -> list[PlanarPolygon]:
+    """The polygons of what the reconstruction wrote: its LoD1 block where it fell back to one."""
+    if reconstruction.snapping and reconstruction.snapping.get("lod1"):
+        from snapwright.model import polygons_from_mesh
+        return polygons_from_mesh(reconstruction.mesh)
+    return reconstruction.polygons
 
 
 def _write_model(store: Store, model: Model, detail: dict, seconds: float) -> None:
@@ -348,7 +362,7 @@ def _write_reconstruction(store: Store, cloud: PointCloud, reconstruction, param
         if cloud.colors is not None:
             store.put_array("colors", cloud.colors)
     store.put_array("labels", reconstruction.segments.astype(np.int32))
-    model = _initial_model(reconstruction.planes, reconstruction.polygons, r_max)
+    model = _initial_model(reconstruction.planes, model_polygons_of(reconstruction), r_max, search=True)
     counts = np.bincount(reconstruction.segments[reconstruction.segments >= 0], minlength=len(reconstruction.planes))
     for k in model.segments:
         model.segments[k]["points"] = int(counts[k])
