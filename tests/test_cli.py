@@ -76,6 +76,17 @@ def test_project_create_info_export(tmp_path):
     assert "8 polygons (ground, roof, wall), closed" in exported.stdout
     text = snapwright("info", str(tmp_path / "house.obj")).stdout
     assert "watertight    yes" in text
+    city = snapwright("export", str(project), "-o", str(tmp_path / "house.json"), "--crs", "EPSG:7415",
+                      "--offset", "85000", "446000", "0")
+    assert city.returncode == 0, city.stderr
+    document = json.loads((tmp_path / "house.json").read_text())
+    assert document["metadata"]["referenceSystem"].endswith("EPSG/0/7415")
+    assert 84990 < document["transform"]["translate"][0] < 85010      # the offset moved the model
+    for suffix in (".glb", ".ifc", ".dxf", ".ply"):
+        assert snapwright("export", str(project), "-o", str(tmp_path / f"house{suffix}")).returncode == 0
+    pattern = snapwright("unfold", str(project), "-o", str(tmp_path / "pattern.svg"))
+    assert pattern.returncode == 0 and "1 pieces for 8 polygons" in pattern.stdout, pattern.stdout + pattern.stderr
+    assert "stroke-dasharray" in (tmp_path / "pattern.svg").read_text()
     # the exported model imports as a project of its own, polygon for polygon
     imported = snapwright("project", "create", str(tmp_path / "house.obj"), "-o", str(tmp_path / "again.snapwright"))
     assert imported.returncode == 0 and "8 polygons imported" in imported.stdout and "closed" in imported.stdout
@@ -89,6 +100,7 @@ def test_project_create_info_export(tmp_path):
     (["export", "nothing.snapwright", "-o", "m.3ds"], "unknown model format"),
     (["serve", "nothing.snapwright"], "no such project file"),
     (["serve", "nothing.snapwright", "--port", "70000"], "between 0 and 65535"),
+    (["unfold", "nothing.snapwright", "-o", "p.svg"], "no such project file"),
 ])
 def test_project_commands_refuse_bad_input(tmp_path, args, message):
     result = subprocess.run([sys.executable, "-m", "snapwright.cli", *args], capture_output=True, text=True,
@@ -96,7 +108,7 @@ def test_project_commands_refuse_bad_input(tmp_path, args, message):
     assert result.returncode == 2 and message in result.stderr and "Traceback" not in result.stderr
 
 
-@pytest.mark.parametrize("command", ["info", "synth", "evaluate", "demo", "serve", "export"])
+@pytest.mark.parametrize("command", ["info", "synth", "evaluate", "demo", "serve", "export", "unfold", "project"])
 def test_help_lists_every_option(command):
     result = snapwright(command, "--help")
     assert result.returncode == 0 and "usage: snapwright" in result.stdout
