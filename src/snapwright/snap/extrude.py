@@ -12,26 +12,30 @@ from __future__ import annotations
 import numpy as np
 import shapely
 
-from snapwright.geometry import convex_pieces, drop_cyclic_repeats, signed_area
+from snapwright.geometry import convex_pieces, drop_cyclic_repeats, newell_normal, signed_area
 from snapwright.io.mesh import PolygonMesh
 
 COLLINEAR_SINE = np.sin(np.radians(2.0))   # boundary edges this close in direction (from above) share a wall
+WALL_SINE = np.sin(np.radians(10.0))       # faces steeper than 80 degrees count as walls
 
 
 def close_down(mesh: PolygonMesh, loops: list[np.ndarray], ground: float, band: float
                ) -> tuple[PolygonMesh, int, int]:
     """``mesh`` with walls from every open loop down to height ``ground`` and the ground face.
 
-    Loop vertices within ``band`` above the ground are taken as on it. Returns the new mesh, the
-    number of walls and of ground faces added.
+    Loop vertices within ``band`` above the ground that only walls use are taken as on it (moved
+    down onto it, which keeps the walls planar); any other vertex gets a wall below it, however
+    low, since moving a roof's corner would bend the roof. Returns the new mesh, the number of
+    walls and of ground faces added.
     """
     vertices = [mesh.vertices.copy()]
     count = len(mesh.vertices)
     bottom: dict[int, int] = {}
+    grounded = (mesh.vertices[:, 2] - ground <= band) & _only_on_walls(mesh)
 
     def below(v: int) -> int:
         nonlocal count
-        if vertices[0][v, 2] - ground <= band:
+        if grounded[v]:
             vertices[0][v, 2] = ground
             return v
         if v not in bottom:
@@ -43,7 +47,7 @@ def close_down(mesh: PolygonMesh, loops: list[np.ndarray], ground: float, band: 
     walls: list[np.ndarray] = []
     outlines: list[list[int]] = []
     for loop in loops:
-        runs = _runs(mesh.vertices, loop, ground + band)
+        runs = _runs(mesh.vertices, loop, grounded)
         outline: list[int] = []
         for run in runs:
             first, last = run[0], run[-1]
@@ -52,7 +56,7 @@ def close_down(mesh: PolygonMesh, loops: list[np.ndarray], ground: float, band: 
                 b = below(v)
                 if b != v:
                     ring.append(b)
-            if len(set(ring)) >= 3 and not all(mesh.vertices[v, 2] - ground <= band for v in run):
+            if len(set(ring)) >= 3 and not all(grounded[v] for v in run):
                 walls.append(np.asarray(drop_cyclic_repeats(ring), dtype=np.int64))
             outline.append(below(first))
         outlines.append(drop_cyclic_repeats(outline))
@@ -64,10 +68,19 @@ def close_down(mesh: PolygonMesh, loops: list[np.ndarray], ground: float, band: 
     return PolygonMesh(positions, faces, groups, objects), len(walls), len(grounds)
 
 
-def _runs(vertices: np.ndarray, loop: np.ndarray, high: float) -> list[list[int]]:
+def _only_on_walls(mesh: PolygonMesh) -> np.ndarray:
+    """(V,) bool: the vertex is used by steep faces only (or by none)."""
+    sloped = np.zeros(len(mesh.vertices), dtype=bool)
+    for face in mesh.faces:
+        if abs(newell_normal(mesh.vertices[face])[2]) > WALL_SINE:
+            sloped[face] = True
+    return ~sloped
+
+
+def _runs(vertices: np.ndarray, loop: np.ndarray, grounded: np.ndarray) -> list[list[int]]:
     """The loop cut into runs of edges collinear seen from above, each run as its vertices.
 
-    A vertex on the ground (below ``high``) ends a run: a wall's bottom edge must not pass it.
+    A vertex on the ground (``grounded``) ends a run: a wall's bottom edge must not pass it.
     """
     loop = [int(v) for v in loop]
     n = len(loop)
@@ -77,7 +90,7 @@ def _runs(vertices: np.ndarray, loop: np.ndarray, high: float) -> list[list[int]
 
     def breaks_before(i: int) -> bool:
         """Does a run end at vertex i (between edge i-1 and edge i)?"""
-        if vertices[loop[i], 2] < high:
+        if grounded[loop[i]]:
             return True
         a, b = _previous_real(direction, length, i), _next_real(direction, length, i)
         if a is None or b is None:
