@@ -144,10 +144,10 @@ def model_polygons(mesh: PolygonMesh, soup: Soup) -> list[PlanarPolygon]:
             plane = Plane(normal, float(normal @ corners.mean(axis=0)))
             segment, label = -1, mesh.groups[faces[0]]
         shape = shapely.union_all([shapely.Polygon(plane.to_2d(r)) for r in rings], grid_size=None)
-        shape = shape.buffer(0)
-        if not isinstance(shape, shapely.Polygon) or shape.is_empty:
-            continue
-        shape = orient(shape, 1.0)
-        result.append(PlanarPolygon(plane, np.asarray(shape.exterior.coords)[:-1],
-                                    [np.asarray(h.coords)[:-1] for h in shape.interiors], segment, label))
+        # pieces meeting only at a corner (a ground face around a courtyard's tip) stay apart
+        for piece in getattr(shape.buffer(0), "geoms", [shape.buffer(0)]):
+            if isinstance(piece, shapely.Polygon) and not piece.is_empty:
+                piece = orient(piece, 1.0)
+                result.append(PlanarPolygon(plane, np.asarray(piece.exterior.coords)[:-1],
+                                            [np.asarray(h.coords)[:-1] for h in piece.interiors], segment, label))
     return result
