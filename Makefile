@@ -10,8 +10,16 @@ CARGO  ?= cargo
 # the Khronos glTF validator (npm), for the glTF export tests
 GLTF_VALIDATOR := .tools/node_modules/gltf-validator
 GLTF_VALIDATOR_VERSION := 2.0.0-dev.3.10
+# the browser editor (web/): npm ci when the lockfile changes, a Vite build when a source changes
+WEB_MODULES := web/node_modules/.package-lock.json
+WEB_DIST    := web/dist/index.html
+WEB_SRC     := $(wildcard web/src/*.ts web/src/*.css) web/index.html web/vite.config.ts web/tsconfig.json
+# Debian's Chromium drives the editor's end-to-end test (tests/test_web_editor.py)
+CHROMIUM    := /usr/bin/chromium
+SERVE       ?= 1
+DEMO_PORT   ?= 8000
 
-.PHONY: setup demo test bench accept bench-peer clean
+.PHONY: setup demo test bench accept bench-peer clean web
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -27,10 +35,26 @@ $(CJVAL):
 $(GLTF_VALIDATOR):
 	npm install --silent --no-audit --no-fund --prefix .tools gltf-validator@$(GLTF_VALIDATOR_VERSION)
 
-demo: $(STAMP)
-	$(VENV)/bin/snapwright demo -o demo-output
+$(WEB_MODULES): web/package.json web/package-lock.json
+	cd web && npm ci --no-audit --no-fund
 
-test: $(STAMP) $(CJVAL) $(GLTF_VALIDATOR)
+$(WEB_DIST): $(WEB_MODULES) $(WEB_SRC)
+	cd web && npm run build
+
+web: $(WEB_DIST)
+
+$(CHROMIUM):
+	$(SUDO) apt-get update && $(SUDO) apt-get install -y chromium
+
+# the pipeline on the demo building, then the editor on it (blocks until Ctrl+C; SERVE=0: files only)
+demo: $(STAMP) $(WEB_DIST)
+	$(VENV)/bin/snapwright demo -o demo-output
+	@if [ "$(SERVE)" = 1 ]; then \
+	  echo "the editor: http://127.0.0.1:$(DEMO_PORT)/  (Ctrl+C stops it)"; \
+	  $(VENV)/bin/snapwright serve demo-output/demo.snapwright --port $(DEMO_PORT); \
+	fi
+
+test: $(STAMP) $(CJVAL) $(GLTF_VALIDATOR) $(WEB_DIST) $(CHROMIUM)
 	$(PY) -m pytest
 
 bench: $(STAMP)
@@ -61,4 +85,4 @@ bench-peer: $(STAMP) $(POLYFIT)
 	$(PY) bench/bench_peer.py --polyfit $(POLYFIT) $(ARGS)
 
 clean:
-	rm -rf $(VENV) demo-output bench/out .tools
+	rm -rf $(VENV) demo-output bench/out .tools web/dist web/node_modules

@@ -200,7 +200,8 @@ def _serve(args: argparse.Namespace) -> None:
         if folder is not None and not Path(folder).is_dir():
             raise SnapwrightError("no such folder", folder)
     app = create_app(args.project, data_root=args.data_root, projects=args.projects)
-    print(f"snapwright: serving {args.project} on http://{args.host}:{args.port}", file=sys.stderr, flush=True)
+    editor = " (the editor at /)" if (Path(__file__).resolve().parents[2] / "web" / "dist").is_dir() else ""
+    print(f"snapwright: serving {args.project} on http://{args.host}:{args.port}{editor}", file=sys.stderr, flush=True)
     uvicorn.run(app, host=args.host, port=args.port, log_level="warning")
 
 

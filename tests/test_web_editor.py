@@ -1,0 +1,85 @@
+"""The browser editor end to end: Debian's Chromium, driven by playwright-core from Node, against a
+real ``snapwright serve`` on a fresh facade project. The browser script (web/tests/e2e.mjs) checks
+the server's model after every step and that its screenshots are not blank."""
+
+from __future__ import annotations
+
+import shutil
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import httpx
+import pytest
+
+from snapwright.model.project import Project
+from snapwright.synth.models import building_with_windows
+
+WEB = Path(__file__).resolve().parents[1] / "web"
+CHROMIUM = Path("/usr/bin/chromium")
+E2E_TIMEOUT = 180  # s; a software-rendered run takes well under a minute
+
+
+def require_tools() -> str:
+    """Fail (never skip) with the command that provides whatever is missing."""
+    missing = []
+    if not (WEB / "dist" / "index.html").is_file():
+        missing.append("the editor is not built: cd web && npm ci && npm run build")
+    if not (WEB / "node_modules" / "playwright-core").is_dir() or not (WEB / "node_modules" / "pngjs").is_dir():
+        missing.append("playwright-core/pngjs are not installed: cd web && npm ci")
+    if not CHROMIUM.is_file():
+        missing.append("Chromium is missing: apt-get install -y chromium")
+    node = shutil.which("node")
+    if node is None:
+        missing.append("node is not on PATH: install Node.js 20 or newer")
+    if missing:
+        pytest.fail("; ".join(missing), pytrace=False)
+    return node
+
+
+def free_port() -> int:
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+@pytest.fixture
+def served(tmp_path):
+    """``snapwright serve`` on a bare gable house with two loose windows; yields (url, wall, window, other window)."""
+    polygons, groups = building_with_windows("gable", 0, columns=2)
+    project = tmp_path / "facade.snapwright"
+    Project.from_polygons(project, polygons, r_max=0.1).close()
+    wall, window, other = groups[0]
+    port = free_port()
+    process = subprocess.Popen([sys.executable, "-m", "snapwright.cli", "serve", str(project), "--port", str(port)],
+                               stderr=subprocess.PIPE, text=True)
+    url = f"http://127.0.0.1:{port}"
+    deadline = time.monotonic() + 60
+    while True:
+        try:
+            if httpx.get(url + "/api/health", timeout=2).status_code == 200:
+                break
+        except httpx.TransportError:
+            pass
+        if process.poll() is not None or time.monotonic() > deadline:
+            process.kill()
+            pytest.fail(f"the server did not start: {process.stderr.read()}")
+        time.sleep(0.2)
+    yield url, wall, window, other
+    process.terminate()
+    process.wait(timeout=20)
+
+
+def test_editor_edits_the_served_model_with_mouse_keyboard_and_touch(served, tmp_path):
+    node = require_tools()
+    url, wall, window, other = served
+    assert 'id="viewport"' in httpx.get(url + "/").text        # the editor from web/dist, not a 404
+    shots = tmp_path / "screenshots"
+    run = subprocess.run([node, str(WEB / "tests" / "e2e.mjs"), url, str(shots), str(wall), str(window), str(other)],
+                         cwd=WEB, capture_output=True, text=True, timeout=E2E_TIMEOUT)
+    print(run.stdout)                                          # per-step notes, shown with -s
+    assert run.returncode == 0, f"e2e failed:\n{run.stdout}\n{run.stderr}"
+    assert "e2e: all steps passed" in run.stdout
+    assert len(list(shots.glob("*.png"))) == 10

@@ -1,0 +1,138 @@
+// Typed client for the `snapwright serve` HTTP API (see README "The server").
+
+export type Vec2 = [number, number];
+export type Vec3 = [number, number, number];
+
+export interface Plane {
+  id: number;
+  normal: Vec3;
+  offset: number;
+  segment: number;
+  origin: Vec3;
+  u: Vec3;
+  v: Vec3;
+}
+
+export interface Polygon {
+  id: number;
+  plane: number;
+  outer: Vec2[];
+  holes: Vec2[][];
+  vertices3d: Vec3[];
+  holes3d: Vec3[][];
+  parent: number | null;
+  label: string;
+  segment: number;
+  side_of: number | null;
+}
+
+export interface Selection {
+  kind: "plane" | "polygon" | "segment";
+  id: number;
+}
+
+export interface Model {
+  planes: Plane[];
+  polygons: Polygon[];
+  segments: unknown[];
+  selection: Selection | null;
+  closed: boolean;
+  result?: unknown;
+}
+
+export interface HistoryEntry {
+  seq: number;
+  op: string;
+  args: Record<string, unknown>;
+}
+
+export interface History {
+  undo: HistoryEntry[];
+  redo: HistoryEntry[];
+}
+
+export interface CloudInfo {
+  points: number;
+  offset?: Vec3;
+  normals?: boolean;
+  colors?: boolean;
+  segments?: number;
+}
+
+export interface Settings {
+  snapping: boolean;
+}
+
+export type Operation = { op: string } & Record<string, unknown>;
+
+export const EXPORT_FORMATS = ["obj", "ply", "glb", "gltf", "json", "ifc", "dxf"] as const;
+
+/** A refusal from the server (4xx/5xx), carrying its "detail" message. */
+export class ApiError extends Error {
+  constructor(readonly status: number, message: string) {
+    super(message);
+  }
+}
+
+/** The client; it counts requests in flight so tests (and the UI) can wait for quiet. */
+export class Api {
+  private inFlight = 0;
+  private quietWaiters: (() => void)[] = [];
+
+  constructor(private readonly base = "") {}
+
+  model(): Promise<Model> { return this.json("GET", "/api/model"); }
+  apply(operation: Operation): Promise<Model> { return this.json("POST", "/api/ops", operation); }
+  undo(): Promise<Model> { return this.json("POST", "/api/undo"); }
+  redo(): Promise<Model> { return this.json("POST", "/api/redo"); }
+  history(): Promise<History> { return this.json("GET", "/api/history"); }
+  settings(): Promise<Settings> { return this.json("GET", "/api/settings"); }
+  setSettings(settings: Settings): Promise<Settings> { return this.json("POST", "/api/settings", settings); }
+  cloud(): Promise<CloudInfo> { return this.json("GET", "/api/cloud"); }
+
+  exportUrl(format: string): string { return `${this.base}/api/export?format=${encodeURIComponent(format)}`; }
+
+  async cloudBuffer(name: "points" | "colors" | "labels", budget: number): Promise<ArrayBuffer> {
+    const reply = await this.request("GET", `/api/cloud/${name}?budget=${budget}`);
+    return reply.arrayBuffer();
+  }
+
+  /** Resolves once no request is in flight. */
+  quiet(): Promise<void> {
+    if (this.inFlight === 0) return Promise.resolve();
+    return new Promise((resolve) => this.quietWaiters.push(resolve));
+  }
+
+  private async json<T>(method: string, path: string, body?: unknown): Promise<T> {
+    const reply = await this.request(method, path, body);
+    return (await reply.json()) as T;
+  }
+
+  private async request(method: string, path: string, body?: unknown): Promise<Response> {
+    this.inFlight++;
+    try {
+      const reply = await fetch(this.base + path, {
+        method,
+        headers: body === undefined ? undefined : { "Content-Type": "application/json" },
+        body: body === undefined ? undefined : JSON.stringify(body),
+      });
+      if (!reply.ok) throw new ApiError(reply.status, await detailOf(reply));
+      return reply;
+    } finally {
+      this.inFlight--;
+      if (this.inFlight === 0) this.quietWaiters.splice(0).forEach((resolve) => resolve());
+    }
+  }
+}
+
+async function detailOf(reply: Response): Promise<string> {
+  try {
+    const body = await reply.json();
+    const detail = body?.detail;
+    // FastAPI's validation errors give a list of {loc, msg}; edit errors give a string
+    if (Array.isArray(detail)) return detail.map((d) => `${(d.loc ?? []).join(".")}: ${d.msg}`).join("; ");
+    return String(detail ?? reply.statusText);
+  } catch {
+    return `${reply.status} ${reply.statusText}`;
+  }
+}

@@ -1,0 +1,56 @@
+// window.__snapwright: what end-to-end tests need to wait for renders and read state.
+import type * as THREE from "three";
+import type { Model, Polygon, Vec3 } from "./api";
+import type { Editor } from "./ui";
+
+export interface TestHook {
+  /** Resolves once the first model is drawn. */
+  ready: Promise<void>;
+  model(): Model | null;
+  selected(): Polygon | null;
+  /** Resolves when no request is in flight and the latest state is drawn. */
+  idle(): Promise<void>;
+  /** Client (CSS pixel) coordinates of a world point with the current camera. */
+  screenOf(point: Vec3): { x: number; y: number };
+  planeView(): number | null;
+  /** The camera, in scene coordinates: its position, what it orbits and its zoom. */
+  camera(): { position: number[]; target: number[]; zoom: number };
+  tool(): string;
+}
+
+declare global {
+  interface Window { __snapwright?: TestHook }
+}
+
+export function installTestHook(started: Promise<Editor>): void {
+  let editor: Editor | null = null;
+  const need = () => {
+    if (!editor) throw new Error("the editor has not started yet: await __snapwright.ready");
+    return editor;
+  };
+  window.__snapwright = {
+    ready: started.then((e) => void (editor = e)),
+    model: () => editor?.store.model ?? null,
+    selected: () => editor?.store.selectedPolygon() ?? null,
+    idle: async () => {
+      const { store, viewport } = need();
+      await store.quiet();
+      await viewport.rendered();
+    },
+    screenOf: (point) => need().viewport.screenOf(point),
+    planeView: () => editor?.planeView.plane?.id ?? null,
+    camera: () => {
+      const { viewport } = need();
+      const camera = viewport.camera as THREE.PerspectiveCamera | THREE.OrthographicCamera;
+      return { position: camera.position.toArray(), target: viewport.controls.target.toArray(), zoom: camera.zoom };
+    },
+    tool: () => editor?.tools.tool ?? "",
+  };
+  started.catch((error) => {
+    const status = document.getElementById("message");
+    if (status) {
+      status.textContent = `the editor could not start: ${String(error)}`;
+      status.className = "message error";
+    }
+  });
+}

@@ -1,0 +1,130 @@
+// Toolbar, status bar and keyboard shortcuts.
+import { EXPORT_FORMATS } from "./api";
+import type { CloudColoring } from "./cloud";
+import { h } from "./dom";
+import type { Help } from "./help";
+import type { PlaneView } from "./planeview";
+import type { Viewport } from "./scene";
+import type { Store } from "./store";
+import type { ToolName, Tools } from "./tools";
+
+export interface Editor {
+  store: Store;
+  viewport: Viewport;
+  planeView: PlaneView;
+  tools: Tools;
+  help: Help;
+}
+
+export function mountToolbar({ store, viewport, planeView, tools, help }: Editor): void {
+  const toolbar = document.getElementById("toolbar")!;
+  const toolButton = (tool: ToolName, text: string, key: string) =>
+    h("button", { "data-tool": tool, title: `${text} (${key})`, click: () => tools.use(tool) }, text);
+  const planeButton = h("button", { id: "plane-view", title: "Plane view (P)", click: () => planeView.toggle() }, "Plane view");
+  const snapping = h("input", { type: "checkbox", id: "snapping" });
+  snapping.addEventListener("change", async () => {
+    try {
+      snapping.checked = (await store.api.setSettings({ snapping: snapping.checked })).snapping;
+      store.status(`snapping ${snapping.checked ? "on" : "off"}`);
+    } catch (error) {
+      store.status(`refused: ${(error as Error).message}`, "error");
+    }
+  });
+  void store.api.settings().then((settings) => (snapping.checked = settings.snapping));
+  const coloring = h(
+    "select",
+    { "aria-label": "cloud colouring", change: () => { viewport.cloud.color(coloring.value as CloudColoring); viewport.requestRender(); } },
+    ...["segment", "rgb", "height"].map((name) => h("option", { value: name }, `cloud: ${name}`)),
+  );
+  const exportMenu = h(
+    "div",
+    { class: "menu" },
+    h("button", { "aria-haspopup": "true" }, "Export ▾"),
+    h("div", {}, ...EXPORT_FORMATS.map((format) => h("a", { href: store.api.exportUrl(format), download: "" }, format.toUpperCase()))),
+  );
+  toolbar.append(
+    toolButton("select", "Select", "S"),
+    toolButton("sketch", "Sketch", "K"),
+    toolButton("connect", "Connect", "C"),
+    h("span", { class: "sep" }),
+    planeButton,
+    h("button", { title: "Frame all (F)", click: () => viewport.frameAll() }, "Frame"),
+    h("span", { class: "sep" }),
+    h("button", { id: "undo", title: "Undo (Ctrl+Z)", click: () => void store.undo() }, "Undo"),
+    h("button", { id: "redo", title: "Redo (Ctrl+Shift+Z)", click: () => void store.redo() }, "Redo"),
+    h("span", { class: "sep" }),
+    h("label", {}, snapping, " snapping"),
+    coloring,
+    exportMenu,
+    h("button", { title: "Help (?)", click: () => help.toggle() }, "?"),
+  );
+  const sync = () => {
+    toolbar.querySelectorAll<HTMLButtonElement>("[data-tool]").forEach((button) =>
+      button.setAttribute("aria-pressed", String(button.dataset.tool === tools.tool)),
+    );
+    planeButton.setAttribute("aria-pressed", String(planeView.active));
+    (toolbar.querySelector("#undo") as HTMLButtonElement).disabled = !store.history.undo.length;
+    (toolbar.querySelector("#redo") as HTMLButtonElement).disabled = !store.history.redo.length;
+  };
+  tools.onChange(sync);
+  planeView.onChange(sync);
+  store.onModel(sync);
+  sync();
+}
+
+export function mountStatusBar(store: Store, planeView: PlaneView): void {
+  const bar = document.getElementById("status")!;
+  const closed = h("span", { id: "closed" });
+  const count = h("span", { id: "count" });
+  const mode = h("span", { id: "mode" });
+  const message = h("span", { class: "message", id: "message" });
+  bar.append(closed, count, mode, message);
+  store.onModel(() => {
+    const model = store.model!;
+    closed.textContent = model.closed ? "closed" : "not closed";
+    count.textContent = `${model.polygons.length} polygons`;
+  });
+  const showMode = () => (mode.textContent = planeView.active ? `plane view: plane ${planeView.plane!.id}` : "3D view");
+  planeView.onChange(showMode);
+  showMode();
+  store.onStatus((text, kind) => {
+    message.textContent = text;
+    message.className = `message ${kind}`;
+  });
+}
+
+export function bindKeys({ store, viewport, planeView, tools, help }: Editor): void {
+  window.addEventListener("keydown", (event) => {
+    if (event.target instanceof HTMLInputElement || event.target instanceof HTMLSelectElement) return;
+    const key = event.key.toLowerCase();
+    if ((event.ctrlKey || event.metaKey) && key === "z") {
+      event.preventDefault();
+      void (event.shiftKey ? store.redo() : store.undo());
+    } else if ((event.ctrlKey || event.metaKey) && key === "y") {
+      event.preventDefault();
+      void store.redo();
+    } else if (event.ctrlKey || event.metaKey || event.altKey) {
+      return;
+    } else if (key === "?") {
+      help.toggle();
+    } else if (key === "p") {
+      planeView.toggle();
+    } else if (key === "s") {
+      tools.use("select");
+    } else if (key === "k") {
+      tools.use("sketch");
+    } else if (key === "c") {
+      tools.use("connect");
+    } else if (key === "f") {
+      viewport.frameAll();
+    } else if (key === "delete" || key === "backspace") {
+      const polygon = store.selectedPolygon();
+      if (polygon) void store.apply({ op: "delete_polygon", polygon: polygon.id });
+    } else if (key === "enter") {
+      void tools.finishSketch();
+    } else if (key === "escape") {
+      if (tools.tool !== "select") tools.use("select");
+      else planeView.exit();
+    }
+  });
+}

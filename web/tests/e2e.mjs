@@ -1,0 +1,228 @@
+// End-to-end check of the editor in Debian's Chromium against a running `snapwright serve`.
+// Usage: node e2e.mjs URL SCREENSHOT_DIR WALL_ID WINDOW_ID OTHER_WINDOW_ID (two windows of that wall)
+// Every step drives the page like a user (pointer, keyboard) and then checks the *server's* model.
+import { mkdirSync, readFileSync } from "node:fs";
+import { join } from "node:path";
+import { chromium } from "playwright-core";
+import { PNG } from "pngjs";
+
+const [url, shots, ...ids] = process.argv.slice(2);
+if (!url || !shots || ids.length !== 3) {
+  console.error("usage: node e2e.mjs URL SCREENSHOT_DIR WALL_ID WINDOW_ID OTHER_WINDOW_ID");
+  process.exit(2);
+}
+const [wall, windowId, otherWindow] = ids.map(Number);
+const CHROMIUM = process.env.CHROMIUM ?? "/usr/bin/chromium";
+const BACKGROUND = [0x2b, 0x30, 0x36]; // the viewport's clear colour
+const SELECTED_OUTLINE = [0xff, 0x7a, 0x00];
+const STEP_TIMEOUT = 15_000;
+
+mkdirSync(shots, { recursive: true });
+
+async function server(path, init) {
+  const reply = await fetch(url + path, init);
+  if (!reply.ok) throw new Error(`${path}: ${reply.status} ${await reply.text()}`);
+  return reply.json();
+}
+
+/** Poll the server until `check(model, history)` holds; fail with `what` otherwise. */
+async function expectServer(what, check) {
+  const deadline = Date.now() + STEP_TIMEOUT;
+  let model, history;
+  while (Date.now() < deadline) {
+    [model, history] = await Promise.all([server("/api/model"), server("/api/history")]);
+    if (check(model, history)) return model;
+    await new Promise((resolve) => setTimeout(resolve, 100));
+  }
+  throw new Error(`server: ${what} (last selection ${JSON.stringify(model?.selection)}, last op ${history?.undo.at(-1)?.op})`);
+}
+
+const polygonOf = (model, id) => model.polygons.find((p) => p.id === id);
+const centroid = (points) => points.reduce((sum, p) => sum.map((s, i) => s + p[i] / points.length), [0, 0, 0]);
+const planePoint = (plane, u, v) => plane.origin.map((o, i) => o + u * plane.u[i] + v * plane.v[i]);
+const planeCount = (model, plane) => model.polygons.filter((p) => p.plane === plane).length;
+const xy = ({ x, y }) => [x, y];
+const near = (pixel, color, tolerance) => color.every((c, i) => Math.abs(pixel[i] - c) <= tolerance);
+
+/** Screenshot the viewport; fail if it is blank, and count pixels of the selection's outline colour. */
+async function screenshot(page, name) {
+  const path = join(shots, `${name}.png`);
+  await page.locator("#viewport").screenshot({ path });
+  const png = PNG.sync.read(readFileSync(path));
+  let drawn = 0, highlighted = 0;
+  for (let i = 0; i < png.data.length; i += 4) {
+    const pixel = png.data.subarray(i, i + 3);
+    if (!near(pixel, BACKGROUND, 12)) drawn++;
+    if (near(pixel, SELECTED_OUTLINE, 60)) highlighted++;
+  }
+  const fraction = drawn / (png.width * png.height);
+  if (fraction < 0.02) throw new Error(`${name}: the viewport looks blank (${(100 * fraction).toFixed(2)}% drawn)`);
+  console.log(`screenshot ${name}: ${(100 * fraction).toFixed(1)}% drawn, ${highlighted} highlight pixels`);
+  return { fraction, highlighted };
+}
+
+async function main() {
+  const browser = await chromium.launch({
+    executablePath: CHROMIUM,
+    args: ["--headless", "--no-sandbox", "--enable-unsafe-swiftshader", "--use-angle=swiftshader",
+      "--disable-background-networking", "--disable-component-update", "--disable-sync", "--no-first-run"],
+  });
+  try {
+    const page = await browser.newPage({ viewport: { width: 1280, height: 800 } });
+    const problems = [];
+    page.on("pageerror", (error) => problems.push(`page error: ${error.message}`));
+    page.on("console", (message) => { if (message.type() === "error") problems.push(`console: ${message.text()}`); });
+    const idle = () => page.evaluate(() => window.__snapwright.idle());
+    const screenOf = (point) => page.evaluate((p) => window.__snapwright.screenOf(p), point);
+    const model = () => page.evaluate(() => window.__snapwright.model());
+
+    await page.goto(url + "/", { waitUntil: "networkidle" });
+    await page.waitForFunction(() => window.__snapwright !== undefined);
+    await page.evaluate(() => window.__snapwright.ready);
+    await idle();
+    const start = await model();
+    if (!polygonOf(start, wall) || !polygonOf(start, windowId)) throw new Error("the page's model lacks the wall or the window");
+    await screenshot(page, "1-loaded");
+
+    // select the wall by clicking its centroid (between the windows)
+    const wallCenter = await screenOf(centroid(polygonOf(start, wall).vertices3d));
+    await page.mouse.click(wallCenter.x, wallCenter.y);
+    await idle();
+    await expectServer("the wall is selected", (m) => m.selection?.kind === "polygon" && m.selection.id === wall);
+    const selectedShot = await screenshot(page, "2-wall-selected");
+    if (selectedShot.highlighted < 30) throw new Error("the selected wall is not highlighted");
+
+    // the window sits behind its wall: a second click on the same spot picks it
+    const windowCenter = await screenOf(centroid(polygonOf(start, windowId).vertices3d));
+    await page.mouse.click(windowCenter.x, windowCenter.y);
+    await idle();
+    await page.mouse.click(windowCenter.x, windowCenter.y);
+    await idle();
+    await expectServer("the window is selected", (m) => m.selection?.id === windowId);
+
+    // plane view on the window's plane, then drag its first vertex
+    await page.keyboard.press("p");
+    await idle();
+    const planeView = await page.evaluate(() => window.__snapwright.planeView());
+    if (planeView !== polygonOf(start, windowId).plane) throw new Error(`plane view shows plane ${planeView}`);
+    await screenshot(page, "3-plane-view");
+    const before = polygonOf(await model(), windowId).outer;
+    const corner = await screenOf(polygonOf(await model(), windowId).vertices3d[0]);
+    await page.mouse.move(corner.x, corner.y);
+    await page.mouse.down();
+    await page.mouse.move(corner.x + 15, corner.y - 10, { steps: 5 });
+    await page.mouse.up();
+    await idle();
+    await expectServer("the window's vertex moved", (m, h) =>
+      h.undo.at(-1)?.op === "move_vertex" && JSON.stringify(polygonOf(m, windowId).outer) !== JSON.stringify(before));
+    await screenshot(page, "4-vertex-dragged");
+
+    // right-click the top edge's middle adds a vertex there; right-click on that vertex removes it
+    const ring = polygonOf(await model(), windowId).vertices3d;
+    const middle = await screenOf(ring[2].map((c, i) => (c + ring[3][i]) / 2));
+    await page.mouse.click(middle.x, middle.y, { button: "right" });
+    await idle();
+    await expectServer("right-click on an edge added a vertex", (m, h) =>
+      h.undo.at(-1)?.op === "add_vertex" && polygonOf(m, windowId).outer.length === 5);
+    await page.mouse.click(middle.x, middle.y, { button: "right" });
+    await idle();
+    await expectServer("right-click on the vertex removed it", (m, h) =>
+      h.undo.at(-1)?.op === "remove_vertex" && polygonOf(m, windowId).outer.length === 4);
+
+    // back to 3D, connect the (selected) window to the wall
+    await page.keyboard.press("Escape");
+    await page.keyboard.press("c");
+    const wallAgain = await screenOf(centroid(polygonOf(await model(), wall).vertices3d));
+    await page.mouse.click(wallAgain.x, wallAgain.y);
+    await idle();
+    const connected = (m) =>
+      polygonOf(m, wall)?.holes.length === 1 && polygonOf(m, windowId)?.parent === wall &&
+      m.polygons.filter((p) => p.side_of === windowId).length === 4;
+    await expectServer("the window is connected: a hole in the wall and 4 side faces", connected);
+    await screenshot(page, "5-connected");
+
+    // undo and redo from the keyboard
+    await page.keyboard.press("Control+z");
+    await idle();
+    await expectServer("undo removed the hole", (m) => polygonOf(m, wall)?.holes.length === 0);
+    await screenshot(page, "6-undone");
+    await page.keyboard.press("Control+Shift+z");
+    await idle();
+    await expectServer("redo restored the connection", connected);
+    await screenshot(page, "7-redone");
+
+    // sketch a rectangle on the other window's plane, beside that window (nothing there yet)
+    const other = polygonOf(await model(), otherWindow);
+    await page.mouse.click(...xy(await screenOf(centroid(other.vertices3d))));
+    await idle();
+    await page.mouse.click(...xy(await screenOf(centroid(other.vertices3d))));
+    await idle();
+    await expectServer("the other window is selected", (m) => m.selection?.id === otherWindow);
+    await page.keyboard.press("p");
+    await page.keyboard.press("k");
+    await idle();
+    const plane = (await model()).planes.find((p) => p.id === other.plane);
+    const right = Math.max(...other.outer.map(([u]) => u));
+    const onPlane = planeCount(await model(), plane.id);
+    for (const [u, v] of [[right + 0.3, 1.0], [right + 1.0, 1.0], [right + 1.0, 1.8], [right + 0.3, 1.8]]) {
+      await page.mouse.click(...xy(await screenOf(planePoint(plane, u, v))));
+    }
+    await page.keyboard.press("Enter");
+    await idle();
+    await expectServer("the sketched polygon is on the plane", (m, h) =>
+      h.undo.at(-1)?.op === "sketch_polygon" && planeCount(m, plane.id) === onPlane + 1);
+    await screenshot(page, "8-sketched");
+
+    await touchGestures(browser, problems);
+    if (problems.length) throw new Error(problems.join("\n"));
+    console.log("e2e: all steps passed");
+  } finally {
+    await browser.close();
+  }
+}
+
+/** With an emulated touch screen: a tap selects, a pinch zooms, two fingers pan. */
+async function touchGestures(browser, problems) {
+  const context = await browser.newContext({ viewport: { width: 1280, height: 800 }, hasTouch: true });
+  const page = await context.newPage();
+  page.on("pageerror", (error) => problems.push(`touch page error: ${error.message}`));
+  await page.goto(url + "/", { waitUntil: "networkidle" });
+  await page.evaluate(() => window.__snapwright.ready);
+  const idle = () => page.evaluate(() => window.__snapwright.idle());
+  const camera = () => page.evaluate(() => window.__snapwright.camera());
+  await server("/api/ops", { method: "POST", headers: { "Content-Type": "application/json" },
+    body: JSON.stringify({ op: "select", kind: "polygon" }) });
+  const model = await page.evaluate(() => window.__snapwright.model());
+  const center = await page.evaluate((p) => window.__snapwright.screenOf(p), centroid(polygonOf(model, wall).vertices3d));
+  await page.touchscreen.tap(center.x, center.y);
+  await idle();
+  await expectServer("a tap selected the wall", (m) => m.selection?.id === wall);
+  if ((await screenshot(page, "9-tapped")).highlighted < 30) throw new Error("the tapped wall is not highlighted");
+
+  const cdp = await context.newCDPSession(page);
+  const touch = (type, points) => cdp.send("Input.dispatchTouchEvent",
+    { type, touchPoints: points.map(([x, y], id) => ({ x, y, id })) });
+  const gesture = async (from, step) => {
+    await touch("touchStart", from);
+    for (let i = 1; i <= 10; i++) await touch("touchMove", from.map(([x, y], f) => step(x, y, f, i)));
+    await touch("touchEnd", []);
+    await idle();
+  };
+  const distance = ({ position, target }) => Math.hypot(...position.map((p, i) => p - target[i]));
+  const { x, y } = center;
+  const before = await camera();
+  await gesture([[x - 30, y], [x + 30, y]], (px, py, finger, i) => [px + (finger ? 4 : -4) * i, py]);
+  const pinched = await camera();
+  if (!(distance(pinched) < 0.9 * distance(before))) throw new Error("a pinch did not zoom in");
+  await gesture([[x - 30, y], [x + 30, y]], (px, py, finger, i) => [px + 8 * i, py]);
+  const panned = await camera();
+  if (Math.hypot(...panned.target.map((t, i) => t - pinched.target[i])) < 0.05) throw new Error("two fingers did not pan");
+  await screenshot(page, "10-pinched-and-panned");
+  console.log(`touch: pinch ${distance(before).toFixed(1)} -> ${distance(pinched).toFixed(1)} m, pan moved the target`);
+  await context.close();
+}
+
+main().catch((error) => {
+  console.error(`e2e failed: ${error.stack ?? error}`);
+  process.exit(1);
+});
