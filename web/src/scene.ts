@@ -7,6 +7,8 @@ import { CloudLayer } from "./cloud";
 import { PolygonLayer } from "./polygons";
 
 const BACKGROUND = 0x2b3036;
+/** After the frame that shows the camera's last change, this long before the whole cloud is drawn again. */
+const SETTLE_MS = 150;
 
 export class Viewport {
   readonly renderer: THREE.WebGLRenderer;
@@ -24,6 +26,7 @@ export class Viewport {
   private renderQueued = false;
   private renderWaiters: (() => void)[] = [];
   private framed = false;
+  private settleTimer = 0;
 
   constructor(readonly container: HTMLElement) {
     this.renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
@@ -37,7 +40,8 @@ export class Viewport {
     sun.position.set(0.4, -0.6, 1);
     this.scene.add(sun, this.polygons.group, this.cloud.points, this.overlay);
     this.controls = new OrbitControls(this.perspective, this.renderer.domElement);
-    this.controls.addEventListener("change", () => this.requestRender());
+    this.controls.addEventListener("change", () => this.cameraMoved());
+    this.cloud.onChange(() => this.requestRender());
     new ResizeObserver(() => this.resize()).observe(container);
     this.resize();
   }
@@ -55,10 +59,19 @@ export class Viewport {
     this.requestRender();
   }
 
-  /** Fetch the cloud and place it in the scene's frame (its buffers are relative to its offset). */
+  /** Fetch the cloud and place it in the scene's frame (its buffers are relative to its offset).
+   * Resolves once its coarse level is drawn; the finer level follows in the background. */
   async loadCloud(api: Api, info: CloudInfo): Promise<void> {
     const shift = new THREE.Vector3(...(info.offset ?? [0, 0, 0])).sub(this.origin);
-    await this.cloud.load(api, info, shift);
+    const { refined } = await this.cloud.load(api, info, shift);
+    refined.catch((error) => console.warn(`the cloud's finer level did not load: ${String(error)}`));
+    this.requestRender();
+  }
+
+  /** The camera changed: draw the cloud's moving budget until it has been still a moment. */
+  cameraMoved(): void {
+    this.cloud.setMoving(true);
+    window.clearTimeout(this.settleTimer); // armed again once this change is drawn (however slow)
     this.requestRender();
   }
 
@@ -90,6 +103,10 @@ export class Viewport {
     requestAnimationFrame(() => {
       this.renderQueued = false;
       this.renderer.render(this.scene, this.camera);
+      if (this.cloud.state().moving) {
+        window.clearTimeout(this.settleTimer);
+        this.settleTimer = window.setTimeout(() => this.cloud.setMoving(false), SETTLE_MS);
+      }
       this.renderWaiters.splice(0).forEach((resolve) => resolve());
     });
   }

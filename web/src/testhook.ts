@@ -1,6 +1,7 @@
 // window.__snapwright: what end-to-end tests need to wait for renders and read state.
 import type * as THREE from "three";
 import type { Model, Polygon, Vec3 } from "./api";
+import type { CloudState } from "./cloud";
 import type { Editor } from "./ui";
 
 export interface TestHook {
@@ -16,6 +17,10 @@ export interface TestHook {
   /** The camera, in scene coordinates: its position, what it orbits and its zoom. */
   camera(): { position: number[]; target: number[]; zoom: number };
   tool(): string;
+  /** The point cloud: total, budget, loaded and drawn counts, moving, loading. */
+  cloud(): CloudState;
+  /** Turn the camera `radians` about the vertical through its target, as an orbit drag does. */
+  orbit(radians: number): void;
 }
 
 declare global {
@@ -45,6 +50,14 @@ export function installTestHook(started: Promise<Editor>): void {
       return { position: camera.position.toArray(), target: viewport.controls.target.toArray(), zoom: camera.zoom };
     },
     tool: () => editor?.tools.tool ?? "",
+    cloud: () => need().viewport.cloud.state(),
+    orbit: (radians) => {
+      const { viewport } = need();
+      const offset = viewport.camera.position.clone().sub(viewport.controls.target);
+      offset.applyAxisAngle(viewport.camera.up, radians);
+      viewport.camera.position.copy(viewport.controls.target).add(offset);
+      viewport.controls.update(); // dispatches "change", like a drag
+    },
   };
   started.catch((error) => {
     const status = document.getElementById("message");

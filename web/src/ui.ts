@@ -1,6 +1,6 @@
 // Toolbar, status bar and keyboard shortcuts.
 import { EXPORT_FORMATS } from "./api";
-import type { CloudColoring } from "./cloud";
+import { type CloudColoring, POINT_BUDGETS } from "./cloud";
 import { h } from "./dom";
 import type { Help } from "./help";
 import type { PlaneView } from "./planeview";
@@ -36,6 +36,21 @@ export function mountToolbar({ store, viewport, planeView, tools, help }: Editor
     { "aria-label": "cloud colouring", change: () => { viewport.cloud.color(coloring.value as CloudColoring); viewport.requestRender(); } },
     ...["segment", "rgb", "height"].map((name) => h("option", { value: name }, `cloud: ${name}`)),
   );
+  const budget = h(
+    "select",
+    { id: "point-budget", "aria-label": "point budget", title: "Point budget: the most cloud points loaded and drawn",
+      change: () => {
+        viewport.cloud.setBudget(Number(budget.value)).catch((error) =>
+          store.status(`the cloud did not load: ${(error as Error).message}`, "error"));
+      } },
+    ...POINT_BUDGETS.map((count) => h("option", { value: String(count) }, `points: ${shortCount(count)}`)),
+  );
+  budget.value = String(viewport.cloud.budget);
+  viewport.cloud.onChange(() => {
+    const { total, loaded, drawn, loading } = viewport.cloud.state();
+    budget.title = `Point budget: ${loaded.toLocaleString()} of ${total.toLocaleString()} points loaded` +
+      `${loading ? " (loading more)" : ""}, ${drawn.toLocaleString()} drawn`;
+  });
   const exportMenu = h(
     "div",
     { class: "menu" },
@@ -55,6 +70,7 @@ export function mountToolbar({ store, viewport, planeView, tools, help }: Editor
     h("span", { class: "sep" }),
     h("label", {}, snapping, " snapping"),
     coloring,
+    budget,
     exportMenu,
     h("button", { title: "Help (?)", click: () => help.toggle() }, "?"),
   );
@@ -70,6 +86,10 @@ export function mountToolbar({ store, viewport, planeView, tools, help }: Editor
   planeView.onChange(sync);
   store.onModel(sync);
   sync();
+}
+
+function shortCount(count: number): string {
+  return count >= 1_000_000 ? `${count / 1_000_000}M` : `${count / 1000}k`;
 }
 
 export function mountStatusBar(store: Store, planeView: PlaneView): void {
