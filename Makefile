@@ -57,11 +57,12 @@ demo: $(STAMP) $(WEB_DIST)
 test: $(STAMP) $(CJVAL) $(GLTF_VALIDATOR) $(WEB_DIST) $(CHROMIUM)
 	$(PY) -m pytest
 
-bench: $(STAMP)
+bench: $(STAMP) $(WEB_DIST) $(CHROMIUM)
 	$(PY) bench/bench_read_laz.py
 	$(PY) bench/bench_reconstruct.py
 	$(PY) bench/bench_snap.py
 	$(PY) bench/bench_edit_api.py
+	$(PY) bench/bench_editor.py
 
 # accuracy against ground truth (minutes, not part of `make bench`'s speed figures)
 accept: $(STAMP)
