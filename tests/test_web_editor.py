@@ -1,6 +1,7 @@
 """The browser editor end to end: Debian's Chromium, driven by playwright-core from Node, against a
 real ``snapwright serve`` on a fresh facade project. The browser script (web/tests/e2e.mjs) checks
-the server's model after every step and that its screenshots are not blank."""
+the server's model after every step and that its screenshots are not blank; at the end it checks
+the timeline panel and opens a small uploaded cloud (reconstruction job, progress bar, new model)."""
 
 from __future__ import annotations
 
@@ -15,6 +16,8 @@ import httpx
 import pytest
 
 from snapwright.model.project import Project
+from snapwright.io import write_cloud
+from snapwright.synth import ScanSettings, make_building, simulate_scan
 from snapwright.synth.models import building_with_windows
 
 WEB = Path(__file__).resolve().parents[1] / "web"
@@ -72,14 +75,25 @@ def served(tmp_path):
     process.wait(timeout=20)
 
 
-def test_editor_edits_the_served_model_with_mouse_keyboard_and_touch(served, tmp_path):
+@pytest.fixture
+def small_cloud(tmp_path):
+    """A small scan of a hip-roofed house, for the editor to upload and reconstruct."""
+    cloud = simulate_scan(make_building("hip", 1, details=False), ScanSettings(scanners="all", density=20))
+    path = tmp_path / "upload" / "hipscan.xyz"
+    path.parent.mkdir()
+    write_cloud(cloud, path)
+    return path
+
+
+def test_editor_edits_the_served_model_with_mouse_keyboard_and_touch(served, small_cloud, tmp_path):
     node = require_tools()
     url, wall, window, other = served
     assert 'id="viewport"' in httpx.get(url + "/").text        # the editor from web/dist, not a 404
     shots = tmp_path / "screenshots"
-    run = subprocess.run([node, str(WEB / "tests" / "e2e.mjs"), url, str(shots), str(wall), str(window), str(other)],
+    run = subprocess.run([node, str(WEB / "tests" / "e2e.mjs"), url, str(shots), str(wall), str(window), str(other),
+                          str(small_cloud)],
                          cwd=WEB, capture_output=True, text=True, timeout=E2E_TIMEOUT)
     print(run.stdout)                                          # per-step notes, shown with -s
     assert run.returncode == 0, f"e2e failed:\n{run.stdout}\n{run.stderr}"
     assert "e2e: all steps passed" in run.stdout
-    assert len(list(shots.glob("*.png"))) == 10
+    assert len(list(shots.glob("*.png"))) == 11

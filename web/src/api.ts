@@ -63,6 +63,33 @@ export interface Settings {
   snapping: boolean;
 }
 
+/** A background job (reconstructing a cloud into a new project), as the server reports it. */
+export interface Job {
+  id: number;
+  kind: string;
+  state: "queued" | "running" | "done" | "failed";
+  stage: string;
+  fraction: number;
+  started: number;
+  finished: number | null;
+  result: { project: string; polygons: number; closed: boolean } | null;
+  error: string | null;
+}
+
+/** One entry of the project's interaction log; `at` in unix seconds. */
+export interface LogEntry {
+  id: number;
+  at: number;
+  action: string;
+  detail: Record<string, unknown>;
+  seconds: number;
+}
+
+export interface Projects {
+  current: string;
+  projects: string[];
+}
+
 export type Operation = { op: string } & Record<string, unknown>;
 
 export const EXPORT_FORMATS = ["obj", "ply", "glb", "gltf", "json", "ifc", "dxf"] as const;
@@ -90,6 +117,26 @@ export class Api {
   setSettings(settings: Settings): Promise<Settings> { return this.json("POST", "/api/settings", settings); }
   cloud(): Promise<CloudInfo> { return this.json("GET", "/api/cloud"); }
 
+  log(after = 0): Promise<LogEntry[]> { return this.json("GET", `/api/log?after=${after}`); }
+  projects(): Promise<Projects> { return this.json("GET", "/api/projects"); }
+  openProject(name: string): Promise<Model> { return this.json("POST", "/api/projects/open", { name }); }
+  job(id: number): Promise<Job> { return this.json("GET", `/api/jobs/${id}`); }
+  /** Reconstruct a cloud under the server's data root (a path relative to it). */
+  reconstruct(path: string): Promise<Job> { return this.json("POST", "/api/jobs/reconstruct", { path }); }
+  /** Upload a cloud file and reconstruct it. */
+  upload(file: File): Promise<Job> {
+    const form = new FormData();
+    form.append("file", file, file.name);
+    return this.json("POST", "/api/jobs/upload", form);
+  }
+  /** The WebSocket address streaming a job's progress. */
+  progressUrl(id: number): string {
+    const base = new URL(this.base || "/", window.location.href);
+    base.protocol = base.protocol === "https:" ? "wss:" : "ws:";
+    base.pathname = `${base.pathname.replace(/\/$/, "")}/api/jobs/${id}/progress`;
+    return base.toString();
+  }
+
   exportUrl(format: string): string { return `${this.base}/api/export?format=${encodeURIComponent(format)}`; }
 
   async cloudBuffer(name: "points" | "colors" | "labels", budget: number): Promise<ArrayBuffer> {
@@ -111,10 +158,11 @@ export class Api {
   private async request(method: string, path: string, body?: unknown): Promise<Response> {
     this.inFlight++;
     try {
+      const form = body instanceof FormData; // the browser sets the multipart boundary itself
       const reply = await fetch(this.base + path, {
         method,
-        headers: body === undefined ? undefined : { "Content-Type": "application/json" },
-        body: body === undefined ? undefined : JSON.stringify(body),
+        headers: body === undefined || form ? undefined : { "Content-Type": "application/json" },
+        body: body === undefined ? undefined : form ? body : JSON.stringify(body),
       });
       if (!reply.ok) throw new ApiError(reply.status, await detailOf(reply));
       return reply;

@@ -66,8 +66,13 @@ export class CloudLayer {
     this.info = info;
     this.total = info.points;
     this.points.position.copy(shift);
-    if (!info.points) return { refined: Promise.resolve() };
     const generation = ++this.generation;
+    if (!info.points) {
+      // no cloud (or none any more): drop what an earlier project's cloud left
+      this.loading = 0;
+      this.adopt(new Float32Array(), new Int32Array(), null);
+      return { refined: Promise.resolve() };
+    }
     const target = Math.min(this.budget, this.total);
     const coarse = Math.min(MOVING_BUDGET, target);
     this.loading = generation;

@@ -6,6 +6,7 @@ const ENTRIES: [string, string][] = [
   ["drag / one finger", "orbit (3D view)"],
   ["right-drag / two fingers", "pan"],
   ["wheel / pinch", "zoom"],
+  ["O", "open a point cloud: upload one or name one under the data root; it is reconstructed and opened"],
   ["P", "plane view of the selected polygon's plane (again to leave)"],
   ["drag in plane view", "move the vertex, edge or whole polygon under the pointer"],
   ["right-click in plane view", "remove the vertex, or add one on the edge"],

@@ -1,11 +1,13 @@
 // Wires the editor together and exposes the test hook.
 import { Api } from "./api";
 import { Help } from "./help";
+import { OpenCloudDialog } from "./jobs";
 import { PointerRouter } from "./input";
 import { mountPanels } from "./panels";
 import { PlaneView } from "./planeview";
 import { Viewport } from "./scene";
 import { SelectionTool } from "./selection";
+import { Timeline } from "./timeline";
 import { Store } from "./store";
 import { installTestHook } from "./testhook";
 import { Tools } from "./tools";
@@ -26,19 +28,42 @@ async function start(): Promise<Editor> {
   router.add(tools);
   router.add(selection);
 
-  const editor: Editor = { store, viewport, planeView, tools, help: new Help(container) };
+  const side = document.getElementById("side")!;
+  const timelineSection = document.getElementById("timeline") ??
+    side.appendChild(Object.assign(document.createElement("section"), { id: "timeline" }));
+  timelineSection.setAttribute("aria-label", "Timeline");
+  const timeline = new Timeline(api, timelineSection);
+
+  /** Show the server's current project: its cloud's frame, its model, its cloud. */
+  const load = async () => {
+    const cloud = await api.cloud();
+    // the cloud's offset becomes the scene origin, so cloud and model share one float32 frame
+    if (cloud.points && cloud.offset) viewport.origin.set(...cloud.offset);
+    await store.load();
+    await viewport.loadCloud(api, cloud);
+    await viewport.rendered();
+  };
+  /** Open another project (a finished reconstruction) and show it from scratch. */
+  const openProject = async (name: string) => {
+    const model = await api.openProject(name);
+    if (planeView.active) planeView.exit();
+    tools.use("select");
+    viewport.reset();
+    await load();
+    await timeline.reset();
+    store.status(`opened ${name}: ${model.polygons.length} polygons`);
+  };
+  const openCloud = new OpenCloudDialog(api, store, openProject);
+
+  const editor: Editor = { store, viewport, planeView, tools, help: new Help(container), openCloud, timeline };
   mountToolbar(editor);
   mountStatusBar(store, planeView);
   mountPanels(store);
   bindKeys(editor);
   store.onModel(() => viewport.setModel(store.model!));
+  store.onModel(() => void timeline.refresh());
 
-  const cloud = await api.cloud();
-  // the cloud's offset becomes the scene origin, so cloud and model share one float32 frame
-  if (cloud.points && cloud.offset) viewport.origin.set(...cloud.offset);
-  await store.load();
-  if (cloud.points) await viewport.loadCloud(api, cloud);
-  await viewport.rendered();
+  await load();
   container.append(Object.assign(document.createElement("div"), { className: "badge", textContent: "? for help" }));
   return editor;
 }

@@ -59,6 +59,13 @@ export class Viewport {
     this.requestRender();
   }
 
+  /** Forget the scene frame and the camera placement, before another project's model and cloud
+   * come in: the next cloud offset (or model) places the origin again and the camera reframes. */
+  reset(): void {
+    this.origin.set(0, 0, 0);
+    this.framed = false;
+  }
+
   /** Fetch the cloud and place it in the scene's frame (its buffers are relative to its offset).
    * Resolves once its coarse level is drawn; the finer level follows in the background. */
   async loadCloud(api: Api, info: CloudInfo): Promise<void> {

@@ -2,6 +2,7 @@
 import type * as THREE from "three";
 import type { Model, Polygon, Vec3 } from "./api";
 import type { CloudState } from "./cloud";
+import type { JobView } from "./jobs";
 import type { Editor } from "./ui";
 
 export interface TestHook {
@@ -21,6 +22,8 @@ export interface TestHook {
   cloud(): CloudState;
   /** Turn the camera `radians` about the vertical through its target, as an orbit drag does. */
   orbit(radians: number): void;
+  /** The "Open cloud…" dialog's latest job: id, state ("opened" once its project is shown), fraction. */
+  job(): JobView | null;
 }
 
 declare global {
@@ -50,6 +53,7 @@ export function installTestHook(started: Promise<Editor>): void {
       return { position: camera.position.toArray(), target: viewport.controls.target.toArray(), zoom: camera.zoom };
     },
     tool: () => editor?.tools.tool ?? "",
+    job: () => editor?.openCloud.state() ?? null,
     cloud: () => need().viewport.cloud.state(),
     orbit: (radians) => {
       const { viewport } = need();

@@ -3,9 +3,11 @@ import { EXPORT_FORMATS } from "./api";
 import { type CloudColoring, POINT_BUDGETS } from "./cloud";
 import { h } from "./dom";
 import type { Help } from "./help";
+import type { OpenCloudDialog } from "./jobs";
 import type { PlaneView } from "./planeview";
 import type { Viewport } from "./scene";
 import type { Store } from "./store";
+import type { Timeline } from "./timeline";
 import type { ToolName, Tools } from "./tools";
 
 export interface Editor {
@@ -14,9 +16,11 @@ export interface Editor {
   planeView: PlaneView;
   tools: Tools;
   help: Help;
+  openCloud: OpenCloudDialog;
+  timeline: Timeline;
 }
 
-export function mountToolbar({ store, viewport, planeView, tools, help }: Editor): void {
+export function mountToolbar({ store, viewport, planeView, tools, help, openCloud }: Editor): void {
   const toolbar = document.getElementById("toolbar")!;
   const toolButton = (tool: ToolName, text: string, key: string) =>
     h("button", { "data-tool": tool, title: `${text} (${key})`, click: () => tools.use(tool) }, text);
@@ -58,6 +62,9 @@ export function mountToolbar({ store, viewport, planeView, tools, help }: Editor
     h("div", {}, ...EXPORT_FORMATS.map((format) => h("a", { href: store.api.exportUrl(format), download: "" }, format.toUpperCase()))),
   );
   toolbar.append(
+    h("button", { id: "open-cloud", title: "Open a point cloud: reconstruct it into a new project (O)",
+      click: () => openCloud.show() }, "Open cloud…"),
+    h("span", { class: "sep" }),
     toolButton("select", "Select", "S"),
     toolButton("sketch", "Sketch", "K"),
     toolButton("connect", "Connect", "C"),
@@ -113,9 +120,10 @@ export function mountStatusBar(store: Store, planeView: PlaneView): void {
   });
 }
 
-export function bindKeys({ store, viewport, planeView, tools, help }: Editor): void {
+export function bindKeys({ store, viewport, planeView, tools, help, openCloud }: Editor): void {
   window.addEventListener("keydown", (event) => {
     if (event.target instanceof HTMLInputElement || event.target instanceof HTMLSelectElement) return;
+    if (openCloud.element.open) return; // a modal dialog keeps its keys
     const key = event.key.toLowerCase();
     if ((event.ctrlKey || event.metaKey) && key === "z") {
       event.preventDefault();
@@ -127,6 +135,8 @@ export function bindKeys({ store, viewport, planeView, tools, help }: Editor): v
       return;
     } else if (key === "?") {
       help.toggle();
+    } else if (key === "o") {
+      openCloud.show();
     } else if (key === "p") {
       planeView.toggle();
     } else if (key === "s") {

@@ -1,14 +1,17 @@
 // End-to-end check of the editor in Debian's Chromium against a running `snapwright serve`.
-// Usage: node e2e.mjs URL SCREENSHOT_DIR WALL_ID WINDOW_ID OTHER_WINDOW_ID (two windows of that wall)
+// Usage: node e2e.mjs URL SCREENSHOT_DIR WALL_ID WINDOW_ID OTHER_WINDOW_ID CLOUD_FILE
+// (two windows of that wall; CLOUD_FILE a small cloud to upload and reconstruct)
 // Every step drives the page like a user (pointer, keyboard) and then checks the *server's* model.
 import { mkdirSync, readFileSync } from "node:fs";
-import { join } from "node:path";
+import { basename, extname, join } from "node:path";
 import { chromium } from "playwright-core";
 import { PNG } from "pngjs";
 
-const [url, shots, ...ids] = process.argv.slice(2);
-if (!url || !shots || ids.length !== 3) {
-  console.error("usage: node e2e.mjs URL SCREENSHOT_DIR WALL_ID WINDOW_ID OTHER_WINDOW_ID");
+const [url, shots, ...rest] = process.argv.slice(2);
+const ids = rest.slice(0, 3);
+const cloudFile = rest[3];
+if (!url || !shots || ids.length !== 3 || !cloudFile || rest.length !== 4) {
+  console.error("usage: node e2e.mjs URL SCREENSHOT_DIR WALL_ID WINDOW_ID OTHER_WINDOW_ID CLOUD_FILE");
   process.exit(2);
 }
 const [wall, windowId, otherWindow] = ids.map(Number);
@@ -16,6 +19,9 @@ const CHROMIUM = process.env.CHROMIUM ?? "/usr/bin/chromium";
 const BACKGROUND = [0x2b, 0x30, 0x36]; // the viewport's clear colour
 const SELECTED_OUTLINE = [0xff, 0x7a, 0x00];
 const STEP_TIMEOUT = 15_000;
+const JOB_TIMEOUT = 60_000; // a reconstruction of the small test cloud takes a few seconds
+/** Console errors a step provokes on purpose (e.g. the browser's note on a refused request). */
+const expectedErrors = [];
 
 mkdirSync(shots, { recursive: true });
 
@@ -71,7 +77,11 @@ async function main() {
     const page = await browser.newPage({ viewport: { width: 1280, height: 800 } });
     const problems = [];
     page.on("pageerror", (error) => problems.push(`page error: ${error.message}`));
-    page.on("console", (message) => { if (message.type() === "error") problems.push(`console: ${message.text()}`); });
+    page.on("console", (message) => {
+      if (message.type() === "error" && !expectedErrors.some((pattern) => pattern.test(message.text()))) {
+        problems.push(`console: ${message.text()}`);
+      }
+    });
     const idle = () => page.evaluate(() => window.__snapwright.idle());
     const screenOf = (point) => page.evaluate((p) => window.__snapwright.screenOf(p), point);
     const model = () => page.evaluate(() => window.__snapwright.model());
@@ -174,11 +184,81 @@ async function main() {
     await screenshot(page, "8-sketched");
 
     await touchGestures(browser, problems);
+    await timelineLists(page);
+    await openCloud(page, model, idle);
     if (problems.length) throw new Error(problems.join("\n"));
     console.log("e2e: all steps passed");
   } finally {
     await browser.close();
   }
+}
+
+/** The timeline panel shows the edits made above from the server's log, newest first. */
+async function timelineLists(page) {
+  await page.waitForFunction(() => document.querySelectorAll("#timeline-list li[data-action='op']").length > 0,
+    null, { timeout: STEP_TIMEOUT });
+  const rows = await page.$$eval("#timeline-list li[data-id]", (items) => items.map((item) =>
+    ({ id: Number(item.dataset.id), action: item.dataset.action, text: item.textContent })));
+  for (const op of ["move_vertex", "add_vertex", "remove_vertex", "sketch_polygon"]) {
+    if (!rows.some((row) => row.action === "op" && row.text.includes(op))) throw new Error(`the timeline lacks the ${op} edit`);
+  }
+  if (!rows.some((row) => row.action === "undo") || !rows.some((row) => row.action === "redo")) {
+    throw new Error("the timeline lacks the undo or the redo");
+  }
+  if (!rows.every((row, i) => i === 0 || rows[i - 1].id > row.id)) throw new Error("the timeline is not newest first");
+  if (!rows.every((row) => /^\d\d:\d\d:\d\d/.test(row.text))) throw new Error("a timeline entry lacks its time of day");
+  const logged = new Set((await server("/api/log")).map((entry) => entry.id));
+  if (!rows.every((row) => logged.has(row.id))) throw new Error("the timeline shows entries the server did not log");
+  console.log(`timeline: ${rows.length} entries, newest ${rows[0].text}`);
+}
+
+/** "Open cloud…": a refused path shows the server's reason; an upload reconstructs with a
+ * progress bar up to 100% and then the editor shows the new project's model. */
+async function openCloud(page, model, idle) {
+  await page.click("#open-cloud");
+  await page.waitForSelector("#open-cloud-dialog[open]", { timeout: STEP_TIMEOUT });
+  expectedErrors.push(/status of 403/);
+  await page.fill("#cloud-path", "../outside.xyz");
+  await page.click("#reconstruct-path");
+  await page.waitForFunction(() => /403.*outside the data root/.test(document.querySelector("#job-message")?.textContent ?? ""),
+    null, { timeout: STEP_TIMEOUT });
+  const refusal = await page.textContent("#job-message");
+  const status = await page.textContent("#message");
+  if (status !== refusal) throw new Error(`the status bar does not show the refusal: ${status}`);
+
+  const before = (await server("/api/projects")).current;
+  await page.setInputFiles("#cloud-file", cloudFile);
+  await page.click("#upload-cloud");
+  const seen = new Set();
+  const deadline = Date.now() + JOB_TIMEOUT;
+  let job;
+  while (Date.now() < deadline) {
+    job = await page.evaluate(() => window.__snapwright.job());
+    seen.add(Math.round(100 * job.fraction));
+    if (job.state === "opened" || job.state === "failed") break;
+    await new Promise((resolve) => setTimeout(resolve, 50));
+  }
+  if (job?.state !== "opened") throw new Error(`the upload's job did not open its project: ${JSON.stringify(job)}`);
+  const [value, now, label] = await page.$eval("#job-progress", (bar) =>
+    [bar.value, bar.getAttribute("aria-valuenow"), document.querySelector("#job-stage").textContent]);
+  if (value !== 1 || now !== "100" || !label.startsWith("100%")) throw new Error(`the progress bar ended at ${value} (${label})`);
+
+  const projects = await server("/api/projects");
+  const stem = basename(cloudFile, extname(cloudFile));
+  if (projects.current === before || !projects.current.startsWith(stem) || job.project !== projects.current) {
+    throw new Error(`the server's project is ${projects.current} (was ${before}, job ${job.project})`);
+  }
+  const served = (await server("/api/model")).polygons.length;
+  await page.waitForFunction((count) => window.__snapwright.model()?.polygons.length === count &&
+    document.querySelector("#count")?.textContent === `${count} polygons`, served, { timeout: STEP_TIMEOUT });
+  await page.click("#close-open-cloud");
+  await idle();
+  if ((await model()).polygons.length !== served) throw new Error("the editor's model is not the new project's");
+  // the timeline starts over with the new project's log
+  await page.waitForFunction(() => document.querySelector("#timeline-list li[data-action='create']") !== null &&
+    document.querySelector("#timeline-list li[data-action='undo']") === null, null, { timeout: STEP_TIMEOUT });
+  await screenshot(page, "11-opened-cloud");
+  console.log(`open cloud: ${projects.current} with ${served} polygons; progress seen ${[...seen].sort((a, b) => a - b).join(", ")}%`);
 }
 
 /** With an emulated touch screen: a tap selects, a pinch zooms, two fingers pan. */
