@@ -13,9 +13,6 @@ share of it the server spent in the edit itself (operation + re-snap, the reply'
 from __future__ import annotations
 
 import argparse
-import socket
-import subprocess
-import sys
 import tempfile
 import time
 from pathlib import Path
@@ -24,6 +21,7 @@ import httpx
 import numpy as np
 
 from snapwright.model.project import Project
+from snapwright.server.launch import running_server
 from snapwright.synth.models import building_with_windows
 
 
@@ -40,32 +38,15 @@ def model_with_windows(path: Path) -> tuple[int, list[int]]:
     return count, windows
 
 
-def serve(path: Path) -> tuple[subprocess.Popen, str]:
-    with socket.socket() as probe:
-        probe.bind(("127.0.0.1", 0))
-        port = probe.getsockname()[1]
-    process = subprocess.Popen([sys.executable, "-m", "snapwright.cli", "serve", str(path), "--port", str(port)])
-    base = f"http://127.0.0.1:{port}"
-    for _ in range(300):
-        try:
-            if httpx.get(base + "/api/health").status_code == 200:
-                return process, base
-        except httpx.TransportError:
-            time.sleep(0.1)
-    process.kill()
-    raise SystemExit("the server did not start")
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--edits", type=int, default=300)
     args = parser.parse_args()
     folder = Path(tempfile.mkdtemp(prefix="snapwright-bench-"))
     count, windows = model_with_windows(folder / "windows.snapwright")
-    process, base = serve(folder / "windows.snapwright")
     rng = np.random.default_rng(0)
     wall_times, server_times = [], []
-    try:
+    with running_server(folder / "windows.snapwright") as (base, _):
         with httpx.Client(base_url=base, timeout=30) as client:
             model = {p["id"]: p for p in client.get("/api/model").json()["polygons"]}
             assert model and client.get("/api/model").json()["closed"], "the benchmark model must start closed"
@@ -88,9 +69,6 @@ def main() -> None:
                     wall_times.append(elapsed)
                     server_times.append(body["result"]["seconds"])
             closed = client.get("/api/model").json()["closed"]
-    finally:
-        process.terminate()
-        process.wait()
     wall, inner = np.array(wall_times) * 1000, np.array(server_times) * 1000
     print(f"model: {count} polygons, {args.edits} edits (snapping on), closed at the end: {closed}")
     print(f"request wall time: median {np.median(wall):.1f} ms, p95 {np.percentile(wall, 95):.1f} ms, "

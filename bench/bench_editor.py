@@ -19,18 +19,16 @@ from __future__ import annotations
 import argparse
 import json
 import shutil
-import socket
 import subprocess
-import sys
 import tempfile
 import time
 from pathlib import Path
 
-import httpx
 import numpy as np
 
 from snapwright.model import polygons_from_mesh
 from snapwright.model.project import Project
+from snapwright.server.launch import running_server
 from snapwright.synth import ScanSettings, make_building, simulate_scan
 
 WEB = Path(__file__).resolve().parents[1] / "web"
@@ -51,27 +49,6 @@ def make_project(path: Path, count: int, seed: int = 0) -> int:
         project.store.put_array("labels", np.full(len(keep), -1, dtype=np.int32))
     project.close()
     return len(keep)
-
-
-def serve(path: Path) -> tuple[subprocess.Popen, str]:
-    with socket.socket() as probe:
-        probe.bind(("127.0.0.1", 0))
-        port = probe.getsockname()[1]
-    process = subprocess.Popen([sys.executable, "-m", "snapwright.cli", "serve", str(path), "--port", str(port)],
-                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    base = f"http://127.0.0.1:{port}"
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline:
-        try:
-            if httpx.get(base + "/api/health", timeout=2).status_code == 200:
-                return process, base
-        except httpx.TransportError:
-            pass
-        if process.poll() is not None:
-            break
-        time.sleep(0.2)
-    process.kill()
-    raise SystemExit("snapwright serve did not start")
 
 
 def frames(base: str, budget: int, seconds: float, viewport: str) -> dict:
@@ -100,12 +77,8 @@ def main() -> None:
             made = time.perf_counter()
             count = make_project(path, size)
             print(f"{count:,} points: project written in {time.perf_counter() - made:.1f} s", flush=True)
-            process, base = serve(path)
-            try:
+            with running_server(path, timeout=120) as (base, _):
                 result = frames(base, size, args.seconds, args.viewport)
-            finally:
-                process.terminate()
-                process.wait(timeout=30)
             results.append(result)
             path.unlink()
 

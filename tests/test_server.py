@@ -3,10 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
-import socket
-import subprocess
-import sys
 import time
 import zipfile
 
@@ -19,14 +15,9 @@ from websockets.sync.client import connect as websocket
 from snapwright.geometry import edge_use_counts
 from snapwright.io import read_mesh, write_cloud
 from snapwright.model.project import Project
+from snapwright.server.launch import running_server
 from snapwright.synth import ScanSettings, make_building, simulate_scan
 from snapwright.synth.models import building_with_windows
-
-
-def free_port() -> int:
-    with socket.socket() as probe:
-        probe.bind(("127.0.0.1", 0))
-        return probe.getsockname()[1]
 
 
 @pytest.fixture(scope="module")
@@ -42,26 +33,9 @@ def server(tmp_path_factory):
     write_cloud(simulate_scan(make_building("hip", 1, details=False), ScanSettings(scanners="all", density=30)),
                 data / "hip house.xyz")
     (folder / "secret.xyz").write_text("1 2 3\n")
-    port = free_port()
-    process = subprocess.Popen([sys.executable, "-m", "snapwright.cli", "serve", str(folder / "gable.snapwright"),
-                                "--port", str(port), "--data-root", str(data), "--projects", str(folder)],
-                               stderr=subprocess.PIPE, text=True)
-    base = f"http://127.0.0.1:{port}"
-    deadline = time.monotonic() + 60
-    while True:
-        try:
-            if httpx.get(base + "/api/health", timeout=2).status_code == 200:
-                break
-        except httpx.TransportError:
-            pass
-        if process.poll() is not None or time.monotonic() > deadline:
-            process.kill()
-            pytest.fail(f"the server did not start: {process.stderr.read()}")
-        time.sleep(0.2)
-    with httpx.Client(base_url=base, timeout=60) as client:
-        yield client, folder, port, groups[0], cloud
-    process.terminate()
-    process.wait(timeout=20)
+    with running_server(folder / "gable.snapwright", "--data-root", str(data), "--projects", str(folder)) as (base, port):
+        with httpx.Client(base_url=base, timeout=60) as client:
+            yield client, folder, port, groups[0], cloud
 
 
 def test_model_endpoint_gives_the_agreed_shape(server):
@@ -278,20 +252,15 @@ def test_openapi_schema_and_operation_list(server):
 
 
 def test_the_server_listens_on_loopback_only(server):
+    """By default every listening socket of the server's port is bound to 127.0.0.1 (read from the
+    kernel's socket table, so the check holds on machines with no other address too)."""
     _, _, port, _, _ = server
-    address = _outward_address()
-    if address is None:
-        pytest.skip("this machine has no address besides loopback to try")
-    with socket.socket() as probe:
-        probe.settimeout(2)
-        assert probe.connect_ex((address, port)) != 0
-
-
-def _outward_address() -> str | None:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
-        try:
-            probe.connect(("10.255.255.255", 1))   # no packet is sent: this only picks the interface
-            address = probe.getsockname()[0]
-        except OSError:
-            return None
-    return None if address.startswith("127.") else address
+    listening = []
+    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
+        with open(table) as sockets:
+            for line in list(sockets)[1:]:
+                local, state = line.split()[1], line.split()[3]
+                address, port_hex = local.rsplit(":", 1)
+                if state == "0A" and int(port_hex, 16) == port:     # 0A: LISTEN
+                    listening.append(address)
+    assert listening == ["0100007F"], listening                     # 127.0.0.1, little-endian hex

@@ -6,16 +6,14 @@ the timeline panel and opens a small uploaded cloud (reconstruction job, progres
 from __future__ import annotations
 
 import shutil
-import socket
 import subprocess
-import sys
-import time
 from pathlib import Path
 
 import httpx
 import pytest
 
 from snapwright.model.project import Project
+from snapwright.server.launch import running_server
 from snapwright.io import write_cloud
 from snapwright.synth import ScanSettings, make_building, simulate_scan
 from snapwright.synth.models import building_with_windows
@@ -42,12 +40,6 @@ def require_tools() -> str:
     return node
 
 
-def free_port() -> int:
-    with socket.socket() as probe:
-        probe.bind(("127.0.0.1", 0))
-        return probe.getsockname()[1]
-
-
 @pytest.fixture
 def served(tmp_path):
     """``snapwright serve`` on a bare gable house with two loose windows; yields (url, wall, window, other window)."""
@@ -55,24 +47,8 @@ def served(tmp_path):
     project = tmp_path / "facade.snapwright"
     Project.from_polygons(project, polygons, r_max=0.1).close()
     wall, window, other = groups[0]
-    port = free_port()
-    process = subprocess.Popen([sys.executable, "-m", "snapwright.cli", "serve", str(project), "--port", str(port)],
-                               stderr=subprocess.PIPE, text=True)
-    url = f"http://127.0.0.1:{port}"
-    deadline = time.monotonic() + 60
-    while True:
-        try:
-            if httpx.get(url + "/api/health", timeout=2).status_code == 200:
-                break
-        except httpx.TransportError:
-            pass
-        if process.poll() is not None or time.monotonic() > deadline:
-            process.kill()
-            pytest.fail(f"the server did not start: {process.stderr.read()}")
-        time.sleep(0.2)
-    yield url, wall, window, other
-    process.terminate()
-    process.wait(timeout=20)
+    with running_server(project) as (url, _):
+        yield url, wall, window, other
 
 
 @pytest.fixture

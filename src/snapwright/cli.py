@@ -214,6 +214,7 @@ def _demo(args: argparse.Namespace) -> None:
 def _add_reconstruct_params(parser: argparse.ArgumentParser) -> None:
     from snapwright.recon.pipeline import ReconstructParams
 
+    parser.add_argument("--voxel", type=float, help="thin the input to one point per voxel of this size first")
     for name, text in ReconstructParams.HELP.items():
         default = getattr(ReconstructParams, name)
         kind = int if name in ("normal_neighbours", "min_points", "seed") else float
@@ -280,7 +281,6 @@ def build_parser() -> argparse.ArgumentParser:
     recon.add_argument("--report", help="write a JSON report: counts and seconds per stage")
     recon.add_argument("--debug-dir", help="write pictures of each stage into this folder: segments, each "
                        "segment's outline and polygon, and the snapped model with its open edges in red")
-    recon.add_argument("--voxel", type=float, help="thin the input to one point per voxel of this size first")
     _add_reconstruct_params(recon)
     recon.set_defaults(run=_reconstruct)
 
@@ -294,7 +294,6 @@ def build_parser() -> argparse.ArgumentParser:
     create.add_argument("-o", "--output", required=True, help="the project file to make (NAME.snapwright)")
     create.add_argument("--reference-cloud", action="store_true",
                         help="keep only the cloud's path in the project instead of a copy of its points")
-    create.add_argument("--voxel", type=float, help="thin the input to one point per voxel of this size first")
     _add_reconstruct_params(create)
     create.set_defaults(run=_project_create)
     show = project_commands.add_parser("info", help="what a project holds")

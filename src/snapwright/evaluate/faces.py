@@ -14,7 +14,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import shapely
-from shapely.geometry.polygon import orient
 
 from snapwright.geometry import connected_labels, newell_normal
 from snapwright.io.mesh import PolygonMesh

@@ -191,33 +191,38 @@ def select(change: Change, args: dict, context: EditContext) -> set:
     return set()
 
 
-@operation
-def move_vertex(change: Change, args: dict, context: EditContext) -> set:
-    """Drag vertex ``vertex`` of ring ``ring`` (0: outline) to ``to`` = [u, v] on the polygon's plane."""
+def _edit_ring(change: Change, args: dict, edit: Callable[[list], None]) -> set:
+    """Apply ``edit`` to the corner list of ring ``ring`` (0: the outline, default) of ``polygon``.
+
+    ``edit`` replaces or inserts corners in the list it gets (a copy); it never changes a corner
+    in place, since the old record shares them.
+    """
     model = change.model
     pid = _polygon(model, args)
     ring = _ring(model, pid, args)
     rings = _rings(model.polygons[pid])
-    k = _index(len(rings[ring]), args, "vertex")
-    rings[ring][k] = _vector(args, "to", 2).tolist()
+    edit(rings[ring])
     change.put("polygon", pid, _with_rings(model.polygons[pid], rings))
     return {pid}
+
+
+@operation
+def move_vertex(change: Change, args: dict, context: EditContext) -> set:
+    """Drag vertex ``vertex`` of ring ``ring`` (0: outline) to ``to`` = [u, v] on the polygon's plane."""
+    def edit(corners: list) -> None:
+        corners[_index(len(corners), args, "vertex")] = _vector(args, "to", 2).tolist()
+    return _edit_ring(change, args, edit)
 
 
 @operation
 def move_edge(change: Change, args: dict, context: EditContext) -> set:
     """Drag edge ``edge`` (from vertex ``edge`` to the next) of ring ``ring`` by ``by`` = [du, dv]."""
-    model = change.model
-    pid = _polygon(model, args)
-    ring = _ring(model, pid, args)
-    rings = _rings(model.polygons[pid])
-    count = len(rings[ring])
-    k = _index(count, args, "edge")
-    by = _vector(args, "by", 2)
-    for j in (k, (k + 1) % count):
-        rings[ring][j] = (np.asarray(rings[ring][j]) + by).tolist()
-    change.put("polygon", pid, _with_rings(model.polygons[pid], rings))
-    return {pid}
+    def edit(corners: list) -> None:
+        k = _index(len(corners), args, "edge")
+        by = _vector(args, "by", 2)
+        for j in (k, (k + 1) % len(corners)):
+            corners[j] = (np.asarray(corners[j]) + by).tolist()
+    return _edit_ring(change, args, edit)
 
 
 @operation
@@ -234,32 +239,22 @@ def move_polygon(change: Change, args: dict, context: EditContext) -> set:
 @operation
 def add_vertex(change: Change, args: dict, context: EditContext) -> set:
     """Insert a vertex into edge ``edge`` of ring ``ring``, at ``at`` = [u, v] (default its middle)."""
-    model = change.model
-    pid = _polygon(model, args)
-    ring = _ring(model, pid, args)
-    rings = _rings(model.polygons[pid])
-    count = len(rings[ring])
-    k = _index(count, args, "edge")
-    a, b = np.asarray(rings[ring][k]), np.asarray(rings[ring][(k + 1) % count])
-    at = _vector(args, "at", 2) if "at" in args else (a + b) / 2
-    rings[ring].insert(k + 1, at.tolist())
-    change.put("polygon", pid, _with_rings(model.polygons[pid], rings))
-    return {pid}
+    def edit(corners: list) -> None:
+        k = _index(len(corners), args, "edge")
+        a, b = np.asarray(corners[k]), np.asarray(corners[(k + 1) % len(corners)])
+        corners.insert(k + 1, (_vector(args, "at", 2) if "at" in args else (a + b) / 2).tolist())
+    return _edit_ring(change, args, edit)
 
 
 @operation
 def remove_vertex(change: Change, args: dict, context: EditContext) -> set:
     """Remove vertex ``vertex`` of ring ``ring``; a ring keeps at least three."""
-    model = change.model
-    pid = _polygon(model, args)
-    ring = _ring(model, pid, args)
-    rings = _rings(model.polygons[pid])
-    k = _index(len(rings[ring]), args, "vertex")
-    if len(rings[ring]) <= 3:
-        raise EditError("a ring keeps at least 3 vertices; remove the polygon instead", "vertex")
-    del rings[ring][k]
-    change.put("polygon", pid, _with_rings(model.polygons[pid], rings))
-    return {pid}
+    def edit(corners: list) -> None:
+        k = _index(len(corners), args, "vertex")
+        if len(corners) <= 3:
+            raise EditError("a ring keeps at least 3 vertices; remove the polygon instead", "vertex")
+        del corners[k]
+    return _edit_ring(change, args, edit)
 
 
 @operation

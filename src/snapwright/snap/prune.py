@@ -16,7 +16,6 @@ from __future__ import annotations
 from collections import deque
 
 import numpy as np
-import shapely
 
 from snapwright.geometry import signed_area
 from snapwright.snap.search import Matches, edge_edge_matches, intersection_lines
