@@ -13,7 +13,7 @@ GLTF_VALIDATOR_VERSION := 2.0.0-dev.3.10
 # the browser editor (web/): npm ci when the lockfile changes, a Vite build when a source changes
 WEB_MODULES := web/node_modules/.package-lock.json
 WEB_DIST    := web/dist/index.html
-WEB_SRC     := $(wildcard web/src/*.ts web/src/*.css) web/index.html web/vite.config.ts web/tsconfig.json
+WEB_SRC     := $(shell find web/src web/bench -type f 2>/dev/null) web/index.html web/vite.config.ts web/tsconfig.json
 # Debian's Chromium drives the editor's end-to-end test (tests/test_web_editor.py)
 CHROMIUM    := /usr/bin/chromium
 SERVE       ?= 1

@@ -1,7 +1,11 @@
 """The browser editor end to end: Debian's Chromium, driven by playwright-core from Node, against a
-real ``snapwright serve`` on a fresh facade project. The browser script (web/tests/e2e.mjs) checks
-the server's model after every step and that its screenshots are not blank; at the end it checks
-the timeline panel and opens a small uploaded cloud (reconstruction job, progress bar, new model)."""
+real ``snapwright serve``. The browser scripts check the server's model after every step and that
+their screenshots are not blank. web/tests/e2e.mjs works on a fresh facade project (windows,
+connect, sketch, merge by dropping, touch) and at the end checks the timeline panel and opens a
+small uploaded cloud (reconstruction job, progress bar, new model); web/tests/e2e-demo.mjs works on
+the demo project ``make demo`` opens (a reconstructed scan with its cloud): plane and segment
+selection, re-sketching a deleted wall on its empty plane until the model closes, hinge, flip,
+transform and split, each undone exactly."""
 
 from __future__ import annotations
 
@@ -12,6 +16,7 @@ from pathlib import Path
 import httpx
 import pytest
 
+from snapwright.demo import run_demo
 from snapwright.model.project import Project
 from snapwright.server.launch import running_server
 from snapwright.io import write_cloud
@@ -72,4 +77,22 @@ def test_editor_edits_the_served_model_with_mouse_keyboard_and_touch(served, sma
     print(run.stdout)                                          # per-step notes, shown with -s
     assert run.returncode == 0, f"e2e failed:\n{run.stdout}\n{run.stderr}"
     assert "e2e: all steps passed" in run.stdout
-    assert len(list(shots.glob("*.png"))) == 11
+    assert len(list(shots.glob("*.png"))) == 12
+
+
+@pytest.fixture(scope="module")
+def demo_project(tmp_path_factory):
+    """The demo's project, made as ``make demo`` makes it."""
+    return run_demo(tmp_path_factory.mktemp("demo"))["project"]
+
+
+def test_editor_models_on_the_demo_scan(demo_project, tmp_path):
+    node = require_tools()
+    shots = tmp_path / "screenshots"
+    with running_server(demo_project) as (url, _):
+        run = subprocess.run([node, str(WEB / "tests" / "e2e-demo.mjs"), url, str(shots)],
+                             cwd=WEB, capture_output=True, text=True, timeout=E2E_TIMEOUT)
+    print(run.stdout)
+    assert run.returncode == 0, f"e2e demo failed:\n{run.stdout}\n{run.stderr}"
+    assert "e2e demo: all steps passed" in run.stdout
+    assert len(list(shots.glob("*.png"))) == 9

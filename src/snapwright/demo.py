@@ -1,4 +1,4 @@
-"""``make demo`` until the editor exists: the command-line pipeline on a bundled synthetic scan.
+"""``make demo``: the command-line pipeline on a bundled synthetic scan, then the editor on its project.
 
 Scan -> truth -> reconstruction (polygon soup, model, report, debug pictures) -> evaluation ->
 a project file that ``snapwright serve`` opens for editing.
@@ -17,7 +17,7 @@ from snapwright.model.project import Project
 from snapwright.recon import reconstruct
 from snapwright.synth import ScanSettings, make_building, simulate_scan
 
-DEMO_BUILDING = "dormer"
+DEMO_BUILDING = "hip"  # it reconstructs closed from this scan; dormer and balconies do not yet (issue 4)
 DEMO_SEED = 7
 DEMO_SCAN = ScanSettings(density=300, noise=0.001, holes=2, outliers=0.005, scanners="ring", seed=DEMO_SEED)
 

@@ -26,6 +26,14 @@ export interface Polygon {
   side_of: number | null;
 }
 
+/** A planar segment of the cloud: its fitted plane and how many points it holds. */
+export interface Segment {
+  id: number;
+  normal: Vec3;
+  offset: number;
+  points: number;
+}
+
 export interface Selection {
   kind: "plane" | "polygon" | "segment";
   id: number;
@@ -34,7 +42,7 @@ export interface Selection {
 export interface Model {
   planes: Plane[];
   polygons: Polygon[];
-  segments: unknown[];
+  segments: Segment[];
   selection: Selection | null;
   closed: boolean;
   result?: unknown;

@@ -13,6 +13,7 @@ const BUDGET_KEY = "snapwright.pointBudget"; // localStorage: the budget is kept
 /** Points drawn per frame while the camera moves; also the first, coarse level that is loaded. */
 export const MOVING_BUDGET = 250_000;
 const SHUFFLE_SEED = 0x5eed_c10d;
+const SELECTED_POINTS = new THREE.Color(0xff9d2e); // a selected segment, as a selected polygon
 
 /** What is loaded and drawn, for the toolbar and the test hook. */
 export interface CloudState {
@@ -30,6 +31,7 @@ export class CloudLayer {
   private labels: Int32Array = new Int32Array();
   private rgb: Uint8Array | null = null;
   private coloring: CloudColoring = "segment";
+  private highlighted: number | null = null;
   private info: CloudInfo | null = null;
   private api: Api | null = null;
   private total = 0;
@@ -116,6 +118,56 @@ export class CloudLayer {
     return this.moving ? Math.min(this.loaded, MOVING_BUDGET) : this.loaded;
   }
 
+  /** Draw the points of `segment` in the selection colour (null: none). */
+  highlight(segment: number | null): void {
+    if (segment === this.highlighted) return;
+    this.highlighted = segment;
+    this.color(this.coloring);
+  }
+
+  /** The drawn point nearest the viewer within `radius` px of the pointer at `ndc` (viewport of
+   * `width` x `height` px): its segment and its position in the scene's frame; undefined over
+   * empty space or unclaimed points. */
+  pickPoint(camera: THREE.Camera, ndc: THREE.Vector2, width: number, height: number, radius = 5):
+    { segment: number; position: THREE.Vector3 } | undefined {
+    this.points.updateMatrixWorld();
+    const m = new THREE.Matrix4().multiplyMatrices(camera.projectionMatrix, camera.matrixWorldInverse)
+      .multiply(this.points.matrixWorld).elements;
+    const [rx, ry] = [(2 * radius) / width, (2 * radius) / height]; // the radius in NDC units
+    const p = this.positions;
+    let best = -1;
+    let bestDepth = Infinity;
+    for (let i = 0, n = this.drawCount(); i < n; i++) {
+      const [x, y, z] = [p[3 * i], p[3 * i + 1], p[3 * i + 2]];
+      const w = m[3] * x + m[7] * y + m[11] * z + m[15];
+      if (w <= 0) continue;
+      const dx = (m[0] * x + m[4] * y + m[8] * z + m[12]) / w - ndc.x;
+      const dy = (m[1] * x + m[5] * y + m[9] * z + m[13]) / w - ndc.y;
+      if ((dx / rx) ** 2 + (dy / ry) ** 2 > 1) continue;
+      const depth = (m[2] * x + m[6] * y + m[10] * z + m[14]) / w;
+      if (depth < -1 || depth > bestDepth) continue;
+      bestDepth = depth;
+      best = i;
+    }
+    if (best < 0 || this.labels[best] < 0) return undefined;
+    const position = new THREE.Vector3(p[3 * best], p[3 * best + 1], p[3 * best + 2]).add(this.points.position);
+    return { segment: this.labels[best], position };
+  }
+
+  /** The mean of the loaded points of `segment` in the scene's frame, if any are loaded. */
+  centroidOf(segment: number): THREE.Vector3 | undefined {
+    const sum = new THREE.Vector3();
+    let count = 0;
+    for (let i = 0; i < this.labels.length; i++) {
+      if (this.labels[i] !== segment) continue;
+      sum.x += this.positions[3 * i];
+      sum.y += this.positions[3 * i + 1];
+      sum.z += this.positions[3 * i + 2];
+      count++;
+    }
+    return count ? sum.divideScalar(count).add(this.points.position) : undefined;
+  }
+
   color(coloring: CloudColoring): void {
     this.coloring = coloring;
     const count = this.labels.length;
@@ -157,6 +209,11 @@ export class CloudLayer {
         colors[3 * i + 1] = (packed >> 8) & 255;
         colors[3 * i + 2] = packed & 255;
       }
+    }
+    if (this.highlighted !== null) {
+      const selected = new Uint8Array(3);
+      writeColor(SELECTED_POINTS, selected, 0);
+      for (let i = 0; i < count; i++) if (this.labels[i] === this.highlighted) colors.set(selected, 3 * i);
     }
     this.points.geometry.setAttribute("color", new THREE.BufferAttribute(colors, 3, true));
   }

@@ -20,7 +20,7 @@ async function start(): Promise<Editor> {
   const viewport = new Viewport(container);
   const tools = new Tools(viewport, store);
   const planeView = new PlaneView(viewport, store, () => tools.tool === "select");
-  const selection = new SelectionTool(viewport, store, () => tools.tool === "select");
+  const selection = new SelectionTool(viewport, store, () => tools.tool === "select", () => planeView.plane?.id ?? null);
 
   // order matters: a handle drag beats a tool click, which beats selecting
   const router = new PointerRouter(container);
@@ -58,7 +58,7 @@ async function start(): Promise<Editor> {
   const editor: Editor = { store, viewport, planeView, tools, help: new Help(container), openCloud, timeline };
   mountToolbar(editor);
   mountStatusBar(store, planeView);
-  mountPanels(store);
+  mountPanels(editor);
   bindKeys(editor);
   store.onModel(() => viewport.setModel(store.model!));
   store.onModel(() => void timeline.refresh());

@@ -1,39 +1,123 @@
 // The right-hand panels: the selected polygon's properties, the polygon hierarchy, the history.
 import type { Polygon } from "./api";
 import { h } from "./dom";
+import type { PlaneView } from "./planeview";
 import type { Store } from "./store";
+import type { Tools } from "./tools";
 
 const LABELS = ["", "ground", "wall", "roof", "window", "door", "balcony"]; // the server's LABELS, "" for none
 
-export function mountPanels(store: Store): void {
+/** What the properties panel's action buttons drive. */
+export interface PanelActions {
+  store: Store;
+  tools: Tools;
+  planeView: PlaneView;
+}
+
+export function mountPanels(actions: PanelActions): void {
+  const { store } = actions;
   const properties = document.getElementById("properties")!;
   const outliner = document.getElementById("outliner")!;
   const history = document.getElementById("history")!;
   store.onModel(() => {
-    properties.replaceChildren(h("h2", {}, "Properties"), propertiesOf(store));
+    properties.replaceChildren(h("h2", {}, "Properties"), propertiesOf(actions));
     outliner.replaceChildren(h("h2", {}, "Polygons"), hierarchy(store));
     history.replaceChildren(h("h2", {}, "History"), historyList(store));
   });
 }
 
-function propertiesOf(store: Store): HTMLElement {
+function propertiesOf(actions: PanelActions): HTMLElement {
+  const { store } = actions;
+  const selection = store.model?.selection;
+  if (selection?.kind === "plane") return planeProperties(actions, selection.id);
+  if (selection?.kind === "segment") return segmentProperties(actions, selection.id);
   const polygon = store.selectedPolygon();
-  if (!polygon) return h("p", { class: "muted" }, "Nothing selected. Click a polygon.");
+  if (!polygon) return h("p", { class: "muted" }, "Nothing selected. Click a polygon, Shift+click for its plane, or click cloud points for their segment.");
   const label = h(
     "select",
     { id: "label", "aria-label": "label", change: () => void store.apply({ op: "set_label", polygon: polygon.id, label: label.value }) },
     ...LABELS.map((name) => h("option", { value: name, selected: name === polygon.label }, name || "(none)")),
   );
   return h(
-    "dl",
+    "div",
     {},
-    h("dt", {}, "polygon"), h("dd", { id: "prop-id" }, String(polygon.id)),
-    h("dt", {}, "label"), h("dd", {}, label),
-    h("dt", {}, "parent"), h("dd", { id: "prop-parent" }, polygon.parent === null ? "none" : String(polygon.parent)),
-    h("dt", {}, "plane"), h("dd", {}, String(polygon.plane)),
-    h("dt", {}, "vertices"), h("dd", {}, String(polygon.outer.length)),
-    h("dt", {}, "holes"), h("dd", {}, String(polygon.holes.length)),
+    h(
+      "dl",
+      {},
+      h("dt", {}, "polygon"), h("dd", { id: "prop-id" }, String(polygon.id)),
+      h("dt", {}, "label"), h("dd", {}, label),
+      h("dt", {}, "parent"), h("dd", { id: "prop-parent" }, polygon.parent === null ? "none" : String(polygon.parent)),
+      h("dt", {}, "plane"), h("dd", {}, select(store, "plane", polygon.plane)),
+      h("dt", {}, "segment"), h("dd", {}, polygon.segment >= 0 ? select(store, "segment", polygon.segment) : "none"),
+      h("dt", {}, "vertices"), h("dd", {}, String(polygon.outer.length)),
+      h("dt", {}, "holes"), h("dd", {}, String(polygon.holes.length)),
+    ),
+    buttons(
+      ["plane view", "Plane view (P)", () => actions.planeView.enter()],
+      ["sketch", "Sketch on this plane (K)", () => actions.tools.use("sketch")],
+      ["hinge", "Hinge a new plane on an edge (H)", () => actions.tools.use("hinge")],
+      ["flip", "Flip onto another plane (L)", () => actions.tools.use("flip")],
+      ["transform", "Transform its component (T)", () => actions.tools.use("transform")],
+      ["delete", "Delete (Del)", () => void store.apply({ op: "delete_polygon", polygon: polygon.id })],
+    ),
   );
+}
+
+function planeProperties(actions: PanelActions, id: number): HTMLElement {
+  const plane = actions.store.plane(id)!;
+  const count = actions.store.model!.polygons.filter((p) => p.plane === id).length;
+  return h(
+    "div",
+    {},
+    h(
+      "dl",
+      {},
+      h("dt", {}, "plane"), h("dd", { id: "prop-plane" }, String(id)),
+      h("dt", {}, "normal"), h("dd", {}, plane.normal.map((x) => x.toFixed(3)).join(" ")),
+      h("dt", {}, "offset"), h("dd", {}, `${plane.offset.toFixed(3)} m`),
+      h("dt", {}, "segment"), h("dd", {}, plane.segment >= 0 ? select(actions.store, "segment", plane.segment) : "none"),
+      h("dt", {}, "polygons"), h("dd", {}, String(count)),
+    ),
+    buttons(
+      ["plane view", "Plane view (P)", () => actions.planeView.enter()],
+      ["sketch", "Sketch a polygon on it (K)", () => actions.tools.use("sketch")],
+    ),
+  );
+}
+
+function segmentProperties(actions: PanelActions, id: number): HTMLElement {
+  const { store } = actions;
+  const segment = store.segment(id)!;
+  const plane = store.segmentPlane(id);
+  const count = store.model!.polygons.filter((p) => p.segment === id).length;
+  return h(
+    "div",
+    {},
+    h(
+      "dl",
+      {},
+      h("dt", {}, "segment"), h("dd", { id: "prop-segment" }, String(id)),
+      h("dt", {}, "points"), h("dd", {}, segment.points.toLocaleString()),
+      h("dt", {}, "plane"), h("dd", {}, plane ? select(store, "plane", plane.id) : "none"),
+      h("dt", {}, "polygons"), h("dd", {}, String(count)),
+    ),
+    buttons(
+      ["plane view", "Plane view of its plane (P)", () => actions.planeView.enter()],
+      ["sketch", "Sketch a polygon on its plane (K)", () => actions.tools.use("sketch")],
+      ["split", "Split in two by k-means (parallel structures)", () => void store.apply({ op: "split_segment", segment: id })],
+    ),
+  );
+}
+
+/** A link that selects a plane or segment. */
+function select(store: Store, kind: "plane" | "segment", id: number): HTMLElement {
+  return h("button", { class: "link", "data-select": `${kind}-${id}`, title: `select ${kind} ${id}`,
+    click: () => void store.apply({ op: "select", kind, id }) }, String(id));
+}
+
+function buttons(...entries: [string, string, () => void][]): HTMLElement {
+  return h("div", { class: "actions" },
+    ...entries.map(([action, text, run]) => h("button", { "data-action": action, click: run }, text)));
 }
 
 /** Polygons nested under their parents; side faces are folded into their polygon's count. */

@@ -20,3 +20,21 @@ export function pointerOnPlane(viewport: Viewport, plane: Plane, clientX: number
 export function planePoint(plane: Plane, [u, v]: Vec2): Vec3 {
   return [0, 1, 2].map((axis) => plane.origin[axis] + u * plane.u[axis] + v * plane.v[axis]) as Vec3;
 }
+
+/** The world point's (u, v) on the plane (its projection). */
+export function planeCoordinates(plane: Plane, point: Vec3): Vec2 {
+  const relative = point.map((x, axis) => x - plane.origin[axis]);
+  const dot = (axis: Vec3) => relative.reduce((sum, x, i) => sum + x * axis[i], 0);
+  return [dot(plane.u), dot(plane.v)];
+}
+
+/** Whether (u, v) lies inside the ring (even-odd crossings). */
+export function insideRing([u, v]: Vec2, ring: Vec2[]): boolean {
+  let inside = false;
+  for (let i = 0, j = ring.length - 1; i < ring.length; j = i++) {
+    const [ui, vi] = ring[i];
+    const [uj, vj] = ring[j];
+    if (vi > v !== vj > v && u < ((uj - ui) * (v - vi)) / (vj - vi) + ui) inside = !inside;
+  }
+  return inside;
+}

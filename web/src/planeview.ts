@@ -2,10 +2,10 @@
 // everything in front of the plane cut away. The selected polygon's vertices, edges and inside
 // can be dragged there, and right-click removes or adds vertices.
 import * as THREE from "three";
-import type { Plane, Polygon, Vec2 } from "./api";
+import type { Plane, Polygon, Vec2, Vec3 } from "./api";
 import { Grab, grabAt } from "./grab";
 import type { PointerHandler } from "./input";
-import { planePoint, pointerOnPlane } from "./planemath";
+import { insideRing, planeCoordinates, planePoint, pointerOnPlane } from "./planemath";
 import type { Viewport } from "./scene";
 import type { Store } from "./store";
 
@@ -23,7 +23,7 @@ export class PlaneView implements PointerHandler {
   plane: Plane | null = null;
   private handles: THREE.Points;
   private drag: Drag | null = null;
-  private savedCamera: { position: THREE.Vector3; target: THREE.Vector3 } | null = null;
+  private restoreView: (() => void) | null = null;
   private listeners: (() => void)[] = [];
 
   constructor(private readonly viewport: Viewport, private readonly store: Store, private readonly enabled: () => boolean) {
@@ -48,48 +48,47 @@ export class PlaneView implements PointerHandler {
   }
 
   enter(): void {
-    const polygon = this.store.selectedPolygon();
-    const plane = polygon && this.store.plane(polygon.plane);
-    if (!polygon || !plane) {
-      this.store.status("select a polygon first: plane view looks at its plane", "error");
+    const plane = this.store.activePlane();
+    if (!plane) {
+      this.store.status("select a polygon, a plane or a segment first: plane view looks at its plane", "error");
       return;
     }
-    const { viewport } = this;
-    if (!this.savedCamera) {
-      this.savedCamera = { position: viewport.perspective.position.clone(), target: viewport.controls.target.clone() };
-    }
+    const { center, span } = this.framing(plane);
+    this.restoreView ??= this.viewport.saveView();
     this.plane = plane;
-    const center = viewport.toScene(centroid(polygon));
-    const normal = new THREE.Vector3(...plane.normal);
-    const depth = new THREE.Box3().setFromObject(viewport.polygons.group).getSize(new THREE.Vector3()).length() + 10;
-    const camera = viewport.orthographic;
-    camera.position.copy(center).addScaledVector(normal, depth);
-    camera.up.set(...plane.v);
-    camera.near = depth - SECTION_MARGIN;
-    camera.far = depth * 3;
-    camera.zoom = 1;
-    const span = spanOf(polygon) * 0.8 + 0.5;
-    camera.top = span;
-    camera.bottom = -span;
-    viewport.controls.enableRotate = false;
-    viewport.controls.touches.ONE = THREE.TOUCH.PAN;
-    viewport.useCamera(camera, center);
+    // the near plane just in front of the plane cuts away what stands before it
+    this.viewport.viewAlong(center, new THREE.Vector3(...plane.normal), new THREE.Vector3(...plane.v), span * 0.8 + 0.5,
+      SECTION_MARGIN);
     this.refreshHandles();
     this.listeners.forEach((listener) => listener());
   }
 
+  /** Where plane view centres on `plane` and how much of it it shows: the selected polygon, else
+   * the plane's polygons, else its segment's points, else its origin. */
+  private framing(plane: Plane): { center: THREE.Vector3; span: number } {
+    const selected = this.store.selectedPolygon();
+    const polygons = selected?.plane === plane.id ? [selected]
+      : this.store.model!.polygons.filter((polygon) => polygon.plane === plane.id);
+    if (polygons.length) {
+      const corners = polygons.flatMap((polygon) => polygon.vertices3d.map((p) => this.viewport.toScene(p)));
+      const box = new THREE.Box3().setFromPoints(corners);
+      return { center: box.getCenter(new THREE.Vector3()), span: box.getSize(new THREE.Vector3()).length() / Math.SQRT2 };
+    }
+    const points = this.viewport.cloud.centroidOf(plane.segment);
+    const onPlane = (point: THREE.Vector3) => {
+      const normal = new THREE.Vector3(...plane.normal);
+      const scene = this.viewport.toScene(plane.origin);
+      return point.clone().addScaledVector(normal, scene.clone().sub(point).dot(normal));
+    };
+    return { center: onPlane(points ?? this.viewport.toScene(plane.origin)), span: 5 };
+  }
+
   exit(): void {
     if (!this.active) return;
-    const { viewport } = this;
     this.plane = null;
     this.drag = null;
-    viewport.controls.enableRotate = true;
-    viewport.controls.touches.ONE = THREE.TOUCH.ROTATE;
-    if (this.savedCamera) {
-      viewport.perspective.position.copy(this.savedCamera.position);
-      viewport.useCamera(viewport.perspective, this.savedCamera.target);
-      this.savedCamera = null;
-    }
+    this.restoreView?.();
+    this.restoreView = null;
     this.refreshHandles();
     this.listeners.forEach((listener) => listener());
   }
@@ -130,8 +129,34 @@ export class PlaneView implements PointerHandler {
     } else if (grab.kind === "edge") {
       void this.store.apply({ op: "move_edge", polygon, ring: grab.ring, edge: grab.edge, by });
     } else {
-      void this.store.apply({ op: "move_polygon", polygon, by });
+      void this.dropPolygon(polygon, by);
     }
+  }
+
+  /** A polygon dragged by `by`: moved there, and merged with the coplanar polygon it was dropped
+   * on (its centre inside that one), if any. */
+  private async dropPolygon(polygon: number, by: Vec2): Promise<void> {
+    const dragged = this.store.polygon(polygon)!;
+    const center: Vec2 = [0, 1].map((axis) =>
+      dragged.outer.reduce((sum, p) => sum + p[axis], 0) / dragged.outer.length + by[axis]) as Vec2;
+    const target = this.polygonUnder(planePoint(this.plane!, center), polygon);
+    const moved = await this.store.apply({ op: "move_polygon", polygon, by });
+    if (moved && target !== undefined) await this.store.apply({ op: "merge", polygons: [target, polygon] });
+  }
+
+  /** Another polygon (no side face) on a plane within 5 degrees of the viewed one and within 1% of
+   * the view's height of `point`, with `point` inside it. */
+  private polygonUnder(point: Vec3, except: number): number | undefined {
+    const viewed = this.plane!;
+    const tolerance = 0.01 * (this.viewport.orthographic.top - this.viewport.orthographic.bottom);
+    return this.store.model!.polygons.find((other) => {
+      if (other.id === except || other.side_of !== null) return false;
+      const plane = this.store.plane(other.plane)!;
+      const cosine = plane.normal.reduce((sum, x, i) => sum + x * viewed.normal[i], 0);
+      const distance = Math.abs(plane.normal.reduce((sum, x, i) => sum + x * point[i], 0) - plane.offset);
+      return cosine > Math.cos((5 * Math.PI) / 180) && distance < tolerance &&
+        insideRing(planeCoordinates(plane, point), other.outer);
+    })?.id;
   }
 
   /** Right-click: remove the vertex under the pointer, or add one where the pointer is on an edge. */
@@ -180,16 +205,4 @@ function movesVertex(grab: Drag["grab"], ring: number, vertex: number, ringLengt
   if (grab.ring !== ring) return false;
   if (grab.kind === "vertex") return grab.vertex === vertex;
   return vertex === grab.edge || vertex === (grab.edge + 1) % ringLength;
-}
-
-function centroid(polygon: Polygon): [number, number, number] {
-  const sum = [0, 0, 0];
-  for (const point of polygon.vertices3d) point.forEach((value, axis) => (sum[axis] += value));
-  return sum.map((value) => value / polygon.vertices3d.length) as [number, number, number];
-}
-
-function spanOf(polygon: Polygon): number {
-  const us = polygon.outer.map((p) => p[0]);
-  const vs = polygon.outer.map((p) => p[1]);
-  return Math.max(Math.max(...us) - Math.min(...us), Math.max(...vs) - Math.min(...vs));
 }

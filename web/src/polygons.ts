@@ -26,7 +26,7 @@ interface PolygonObject {
 export class PolygonLayer {
   readonly group = new THREE.Group();
   private objects = new Map<number, PolygonObject>();
-  private selected: number | null = null;
+  private selected: readonly number[] = [];
   private hovered: number | null = null;
 
   constructor(private readonly origin: THREE.Vector3) {}
@@ -45,22 +45,22 @@ export class PolygonLayer {
     this.highlight(this.selected, this.hovered);
   }
 
-  /** Tint the selected and hovered polygons; everything else keeps its label's colour. */
-  highlight(selected: number | null, hovered: number | null): void {
+  /** Tint the selected polygons (one, or all on a selected plane) and the hovered one; everything
+   * else keeps its label's colour. */
+  highlight(selected: readonly number[], hovered: number | null): void {
     this.selected = selected;
     this.hovered = hovered;
     for (const [id, object] of this.objects) {
+      const isSelected = selected.includes(id);
       const material = object.mesh.material as THREE.MeshLambertMaterial;
-      const color = id === selected ? SELECTED : id === hovered ? HOVERED : null;
+      const color = isSelected ? SELECTED : id === hovered ? HOVERED : null;
       material.color.copy(color ? object.base.clone().lerp(color, 0.7) : object.base);
-      const lineColor = id === selected ? OUTLINE_SELECTED : OUTLINE;
-      for (const line of object.outline.children as THREE.LineLoop[]) {
-        (line.material as THREE.LineBasicMaterial).color.setHex(lineColor);
-      }
       // the selected outline draws over everything, so it stays visible behind other faces
-      object.outline.renderOrder = id === selected ? 2 : 0;
+      object.outline.renderOrder = isSelected ? 2 : 0;
       for (const line of object.outline.children as THREE.LineLoop[]) {
-        (line.material as THREE.LineBasicMaterial).depthTest = id !== selected;
+        const lineMaterial = line.material as THREE.LineBasicMaterial;
+        lineMaterial.color.setHex(isSelected ? OUTLINE_SELECTED : OUTLINE);
+        lineMaterial.depthTest = !isSelected;
       }
     }
   }

@@ -91,6 +91,36 @@ export class Viewport {
     this.resize();
   }
 
+  /** Remember the 3D view; the function returned puts it back (camera, target, orbiting). */
+  saveView(): () => void {
+    const position = this.perspective.position.clone();
+    const target = this.controls.target.clone();
+    return () => {
+      this.controls.enableRotate = true;
+      this.controls.touches.ONE = THREE.TOUCH.ROTATE;
+      this.perspective.position.copy(position);
+      this.useCamera(this.perspective, target);
+    };
+  }
+
+  /** Look at `center` orthographically from the side `toward` points to, `up` upwards, showing
+   * `halfHeight` above and below; with `cut`, only what lies behind `cut` in front of the centre
+   * is drawn. Pan and zoom stay, orbiting stops (the view is exact). */
+  viewAlong(center: THREE.Vector3, toward: THREE.Vector3, up: THREE.Vector3, halfHeight: number, cut?: number): void {
+    const depth = new THREE.Box3().setFromObject(this.polygons.group).getSize(new THREE.Vector3()).length() + 10;
+    const camera = this.orthographic;
+    camera.position.copy(center).addScaledVector(toward.clone().normalize(), depth);
+    camera.up.copy(up);
+    camera.near = cut === undefined ? 0.01 : depth - cut;
+    camera.far = depth * 3;
+    camera.zoom = 1;
+    camera.top = halfHeight;
+    camera.bottom = -halfHeight;
+    this.controls.enableRotate = false;
+    this.controls.touches.ONE = THREE.TOUCH.PAN;
+    this.useCamera(camera, center);
+  }
+
   frameAll(): void {
     const box = new THREE.Box3().setFromObject(this.polygons.group);
     if (box.isEmpty()) return;
@@ -128,11 +158,27 @@ export class Viewport {
 
   /** A ray through the pointer, in scene coordinates. */
   rayAt(clientX: number, clientY: number): THREE.Raycaster {
-    const rect = this.renderer.domElement.getBoundingClientRect();
-    const ndc = new THREE.Vector2(((clientX - rect.left) / rect.width) * 2 - 1, -((clientY - rect.top) / rect.height) * 2 + 1);
     const raycaster = new THREE.Raycaster();
-    raycaster.setFromCamera(ndc, this.camera);
+    raycaster.setFromCamera(this.ndcAt(clientX, clientY), this.camera);
     return raycaster;
+  }
+
+  /** The cloud segment under the pointer (its nearest drawn point within a few pixels), when no
+   * polygon is there or the point lies in front of the nearest polygon by more than `margin` of
+   * that polygon's distance (points scatter around their own polygon: those do not count). */
+  pickSegment(clientX: number, clientY: number, margin = 0.02): number | undefined {
+    const rect = this.renderer.domElement.getBoundingClientRect();
+    const point = this.cloud.pickPoint(this.camera, this.ndcAt(clientX, clientY), rect.width, rect.height);
+    if (!point) return undefined;
+    const { ray } = this.rayAt(clientX, clientY);
+    const distance = point.position.clone().sub(ray.origin).dot(ray.direction);
+    const front = this.rayAt(clientX, clientY).intersectObjects(this.polygons.meshes, false)[0];
+    return front && distance > front.distance * (1 - margin) ? undefined : point.segment;
+  }
+
+  private ndcAt(clientX: number, clientY: number): THREE.Vector2 {
+    const rect = this.renderer.domElement.getBoundingClientRect();
+    return new THREE.Vector2(((clientX - rect.left) / rect.width) * 2 - 1, -((clientY - rect.top) / rect.height) * 2 + 1);
   }
 
   /** Polygon ids under the pointer, nearest first. */

@@ -1,6 +1,6 @@
 // The editor's state: the server's model and the client's view of it. Every edit goes through
 // the server; the store only keeps the latest answer and tells listeners.
-import { Api, ApiError, History, Model, Operation, Polygon } from "./api";
+import { Api, ApiError, History, Model, Operation, Plane, Polygon, Segment } from "./api";
 
 type Listener = () => void;
 export type StatusKind = "info" | "error";
@@ -51,8 +51,48 @@ export class Store {
     return id == null ? undefined : this.model?.polygons.find((p) => p.id === id);
   }
 
-  plane(id: number) {
+  plane(id: number): Plane | undefined {
     return this.model?.planes.find((p) => p.id === id);
+  }
+
+  segment(id: number | null | undefined): Segment | undefined {
+    return id == null ? undefined : this.model?.segments.find((s) => s.id === id);
+  }
+
+  /** A segment's own plane: of the planes fitted to it, the one closest to its current fit
+   * (polygons may sit on planes of their own that came from the same segment). */
+  segmentPlane(id: number): Plane | undefined {
+    const segment = this.segment(id);
+    if (!segment) return undefined;
+    const distance = (plane: Plane) =>
+      Math.abs(plane.offset - segment.offset) + 1 - plane.normal.reduce((sum, x, i) => sum + x * segment.normal[i], 0);
+    const candidates = (this.model?.planes ?? []).filter((plane) => plane.segment === id);
+    return candidates.sort((a, b) => distance(a) - distance(b))[0];
+  }
+
+  /** The plane the selection puts tools on: the selected plane, a polygon's plane or a segment's. */
+  activePlane(): Plane | undefined {
+    const selection = this.model?.selection;
+    if (!selection) return undefined;
+    if (selection.kind === "plane") return this.plane(selection.id);
+    if (selection.kind === "polygon") {
+      const polygon = this.polygon(selection.id);
+      return polygon && this.plane(polygon.plane);
+    }
+    return this.segmentPlane(selection.id);
+  }
+
+  /** The polygons the selection stands for: the polygon, or all on the selected plane. */
+  selectedPolygonIds(): number[] {
+    const selection = this.model?.selection;
+    if (selection?.kind === "polygon") return [selection.id];
+    if (selection?.kind === "plane") return this.model!.polygons.filter((p) => p.plane === selection.id).map((p) => p.id);
+    return [];
+  }
+
+  selectedSegment(): Segment | undefined {
+    const selection = this.model?.selection;
+    return selection?.kind === "segment" ? this.segment(selection.id) : undefined;
   }
 
   /** The selected polygon, if the selection is one. */

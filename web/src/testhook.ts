@@ -3,6 +3,7 @@ import type * as THREE from "three";
 import type { Model, Polygon, Vec3 } from "./api";
 import type { CloudState } from "./cloud";
 import type { JobView } from "./jobs";
+import { SEGMENT_MARGIN } from "./selection";
 import type { Editor } from "./ui";
 
 export interface TestHook {
@@ -22,6 +23,12 @@ export interface TestHook {
   cloud(): CloudState;
   /** Turn the camera `radians` about the vertical through its target, as an orbit drag does. */
   orbit(radians: number): void;
+  /** The centre of a segment's loaded points, in world coordinates (undefined: none loaded). */
+  segmentCenter(segment: number): Vec3 | undefined;
+  /** The polygons under these client coordinates, nearest first. */
+  polygonsAt(x: number, y: number): number[];
+  /** The segment a click at these client coordinates would select (undefined: none). */
+  segmentAt(x: number, y: number): number | undefined;
   /** The "Open cloud…" dialog's latest job: id, state ("opened" once its project is shown), fraction. */
   job(): JobView | null;
 }
@@ -55,6 +62,12 @@ export function installTestHook(started: Promise<Editor>): void {
     tool: () => editor?.tools.tool ?? "",
     job: () => editor?.openCloud.state() ?? null,
     cloud: () => need().viewport.cloud.state(),
+    segmentCenter: (segment) => {
+      const { viewport } = need();
+      return viewport.cloud.centroidOf(segment)?.add(viewport.origin).toArray();
+    },
+    polygonsAt: (x, y) => need().viewport.pick(x, y),
+    segmentAt: (x, y) => need().viewport.pickSegment(x, y, SEGMENT_MARGIN),
     orbit: (radians) => {
       const { viewport } = need();
       const offset = viewport.camera.position.clone().sub(viewport.controls.target);

@@ -68,6 +68,9 @@ export function mountToolbar({ store, viewport, planeView, tools, help, openClou
     toolButton("select", "Select", "S"),
     toolButton("sketch", "Sketch", "K"),
     toolButton("connect", "Connect", "C"),
+    toolButton("hinge", "Hinge plane", "H"),
+    toolButton("flip", "Flip", "L"),
+    toolButton("transform", "Transform", "T"),
     h("span", { class: "sep" }),
     planeButton,
     h("button", { title: "Frame all (F)", click: () => viewport.frameAll() }, "Frame"),
@@ -122,7 +125,9 @@ export function mountStatusBar(store: Store, planeView: PlaneView): void {
 
 export function bindKeys({ store, viewport, planeView, tools, help, openCloud }: Editor): void {
   window.addEventListener("keydown", (event) => {
-    if (event.target instanceof HTMLInputElement || event.target instanceof HTMLSelectElement) return;
+    // typing into a field keeps its keys; a toggled checkbox keeping focus does not block shortcuts
+    const target = event.target;
+    if ((target instanceof HTMLInputElement && target.type !== "checkbox") || target instanceof HTMLSelectElement) return;
     if (openCloud.element.open) return; // a modal dialog keeps its keys
     const key = event.key.toLowerCase();
     if ((event.ctrlKey || event.metaKey) && key === "z") {
@@ -143,8 +148,16 @@ export function bindKeys({ store, viewport, planeView, tools, help, openCloud }:
       tools.use("select");
     } else if (key === "k") {
       tools.use("sketch");
+    } else if (tools.key(key)) {
+      return;
     } else if (key === "c") {
       tools.use("connect");
+    } else if (key === "h") {
+      tools.use("hinge");
+    } else if (key === "l") {
+      tools.use("flip");
+    } else if (key === "t") {
+      tools.use("transform");
     } else if (key === "f") {
       viewport.frameAll();
     } else if (key === "delete" || key === "backspace") {

@@ -2,10 +2,10 @@
 // Usage: node e2e.mjs URL SCREENSHOT_DIR WALL_ID WINDOW_ID OTHER_WINDOW_ID CLOUD_FILE
 // (two windows of that wall; CLOUD_FILE a small cloud to upload and reconstruct)
 // Every step drives the page like a user (pointer, keyboard) and then checks the *server's* model.
-import { mkdirSync, readFileSync } from "node:fs";
-import { basename, extname, join } from "node:path";
-import { chromium } from "playwright-core";
-import { PNG } from "pngjs";
+import { mkdirSync } from "node:fs";
+import { basename, extname } from "node:path";
+import { launchChromium } from "./lib/browser.mjs";
+import { STEP_TIMEOUT, centroid, editorChecks, planeCount, planePoint, polygonOf, watchPage, xy } from "./lib/editor.mjs";
 
 const [url, shots, ...rest] = process.argv.slice(2);
 const ids = rest.slice(0, 3);
@@ -15,73 +15,19 @@ if (!url || !shots || ids.length !== 3 || !cloudFile || rest.length !== 4) {
   process.exit(2);
 }
 const [wall, windowId, otherWindow] = ids.map(Number);
-const CHROMIUM = process.env.CHROMIUM ?? "/usr/bin/chromium";
-const BACKGROUND = [0x2b, 0x30, 0x36]; // the viewport's clear colour
-const SELECTED_OUTLINE = [0xff, 0x7a, 0x00];
-const STEP_TIMEOUT = 15_000;
 const JOB_TIMEOUT = 60_000; // a reconstruction of the small test cloud takes a few seconds
 /** Console errors a step provokes on purpose (e.g. the browser's note on a refused request). */
 const expectedErrors = [];
 
 mkdirSync(shots, { recursive: true });
-
-async function server(path, init) {
-  const reply = await fetch(url + path, init);
-  if (!reply.ok) throw new Error(`${path}: ${reply.status} ${await reply.text()}`);
-  return reply.json();
-}
-
-/** Poll the server until `check(model, history)` holds; fail with `what` otherwise. */
-async function expectServer(what, check) {
-  const deadline = Date.now() + STEP_TIMEOUT;
-  let model, history;
-  while (Date.now() < deadline) {
-    [model, history] = await Promise.all([server("/api/model"), server("/api/history")]);
-    if (check(model, history)) return model;
-    await new Promise((resolve) => setTimeout(resolve, 100));
-  }
-  throw new Error(`server: ${what} (last selection ${JSON.stringify(model?.selection)}, last op ${history?.undo.at(-1)?.op})`);
-}
-
-const polygonOf = (model, id) => model.polygons.find((p) => p.id === id);
-const centroid = (points) => points.reduce((sum, p) => sum.map((s, i) => s + p[i] / points.length), [0, 0, 0]);
-const planePoint = (plane, u, v) => plane.origin.map((o, i) => o + u * plane.u[i] + v * plane.v[i]);
-const planeCount = (model, plane) => model.polygons.filter((p) => p.plane === plane).length;
-const xy = ({ x, y }) => [x, y];
-const near = (pixel, color, tolerance) => color.every((c, i) => Math.abs(pixel[i] - c) <= tolerance);
-
-/** Screenshot the viewport; fail if it is blank, and count pixels of the selection's outline colour. */
-async function screenshot(page, name) {
-  const path = join(shots, `${name}.png`);
-  await page.locator("#viewport").screenshot({ path });
-  const png = PNG.sync.read(readFileSync(path));
-  let drawn = 0, highlighted = 0;
-  for (let i = 0; i < png.data.length; i += 4) {
-    const pixel = png.data.subarray(i, i + 3);
-    if (!near(pixel, BACKGROUND, 12)) drawn++;
-    if (near(pixel, SELECTED_OUTLINE, 60)) highlighted++;
-  }
-  const fraction = drawn / (png.width * png.height);
-  if (fraction < 0.02) throw new Error(`${name}: the viewport looks blank (${(100 * fraction).toFixed(2)}% drawn)`);
-  console.log(`screenshot ${name}: ${(100 * fraction).toFixed(1)}% drawn, ${highlighted} highlight pixels`);
-  return { fraction, highlighted };
-}
+const { server, expectServer, screenshot } = editorChecks(url, shots);
 
 async function main() {
-  const browser = await chromium.launch({
-    executablePath: CHROMIUM,
-    args: ["--headless", "--no-sandbox", "--enable-unsafe-swiftshader", "--use-angle=swiftshader",
-      "--disable-background-networking", "--disable-component-update", "--disable-sync", "--no-first-run"],
-  });
+  const browser = await launchChromium();
   try {
     const page = await browser.newPage({ viewport: { width: 1280, height: 800 } });
     const problems = [];
-    page.on("pageerror", (error) => problems.push(`page error: ${error.message}`));
-    page.on("console", (message) => {
-      if (message.type() === "error" && !expectedErrors.some((pattern) => pattern.test(message.text()))) {
-        problems.push(`console: ${message.text()}`);
-      }
-    });
+    watchPage(page, problems, expectedErrors);
     const idle = () => page.evaluate(() => window.__snapwright.idle());
     const screenOf = (point) => page.evaluate((p) => window.__snapwright.screenOf(p), point);
     const model = () => page.evaluate(() => window.__snapwright.model());
@@ -182,6 +128,24 @@ async function main() {
     await expectServer("the sketched polygon is on the plane", (m, h) =>
       h.undo.at(-1)?.op === "sketch_polygon" && planeCount(m, plane.id) === onPlane + 1);
     await screenshot(page, "8-sketched");
+
+    // drag the new rectangle (still in plane view) onto the window beside it: they merge into one
+    const known = new Set(start.polygons.map((p) => p.id));
+    const sketched = (await model()).polygons.find((p) => p.plane === plane.id && !known.has(p.id));
+    const sketchedCenter = await screenOf(centroid(sketched.vertices3d));
+    await page.mouse.click(sketchedCenter.x, sketchedCenter.y);
+    await idle();
+    await expectServer("the sketched polygon is selected", (m) => m.selection?.id === sketched.id);
+    const target = await screenOf(centroid(other.vertices3d));
+    await page.mouse.move(sketchedCenter.x, sketchedCenter.y);
+    await page.mouse.down();
+    await page.mouse.move(target.x, target.y, { steps: 8 });
+    await page.mouse.up();
+    await idle();
+    await expectServer("dropping the rectangle on the window merged them", (m, h) =>
+      h.undo.at(-1)?.op === "merge" && h.undo.at(-2)?.op === "move_polygon" && planeCount(m, plane.id) === onPlane &&
+      !polygonOf(m, sketched.id));
+    await screenshot(page, "8b-merged");
 
     await touchGestures(browser, problems);
     await timelineLists(page);

@@ -4,7 +4,7 @@
 // the cloud is loaded up to the budget, then times frames (requestAnimationFrame to
 // requestAnimationFrame) for SECONDS while the camera orbits (the moving budget is drawn) and for
 // SECONDS while it is still (every loaded point is drawn). Prints one JSON object.
-import { chromium } from "playwright-core";
+import { launchChromium } from "./lib/browser.mjs";
 
 const [url, budgetArg, secondsArg = "3", sizeArg = "1280x800"] = process.argv.slice(2);
 if (!url || !budgetArg) {
@@ -14,15 +14,10 @@ if (!url || !budgetArg) {
 const budget = Number(budgetArg);
 const seconds = Number(secondsArg);
 const [width, height] = sizeArg.split("x").map(Number);
-const CHROMIUM = process.env.CHROMIUM ?? "/usr/bin/chromium";
 const LOAD_TIMEOUT = 600_000;
 const MIN_FRAMES = 8; // a slow frame still gets this many samples
 
-const browser = await chromium.launch({
-  executablePath: CHROMIUM,
-  args: ["--headless", "--no-sandbox", "--enable-unsafe-swiftshader", "--use-angle=swiftshader",
-    "--disable-background-networking", "--disable-component-update", "--disable-sync", "--no-first-run"],
-});
+const browser = await launchChromium();
 try {
   const page = await browser.newPage({ viewport: { width, height } });
   const problems = [];
