@@ -63,6 +63,7 @@ bench: $(STAMP) $(WEB_DIST) $(CHROMIUM)
 	$(PY) bench/bench_snap.py
 	$(PY) bench/bench_edit_api.py
 	$(PY) bench/bench_editor.py
+	cd web && npm run bench:temporal -- --json ../bench/out/temporal.json
 
 # accuracy against ground truth (minutes, not part of `make bench`'s speed figures)
 accept: $(STAMP)

@@ -1,0 +1,83 @@
+// The shadow pass of the temporal renderer (thesis 4.3.2, Fig. 4.5): the PCSS linear-depth map and, beside
+// it as a second render target, the 8-bit movement map. Moving objects are drawn first into both; then the
+// movement map is released as a draw buffer and the static objects follow, so a static object in front
+// of a moving one (seen from the light) cannot hide it from the map (Fig. 4.6). The map's mipmaps let one
+// lookup answer "is anything moving within the blocker-search radius?" (Eq. 4.3, Fig. 4.7).
+import {
+  GLSL3, LinearFilter, LinearMipmapNearestFilter, RawShaderMaterial, RedFormat, Scene, Texture, UnsignedByteType,
+  WebGLRenderTarget, WebGLRenderer, DoubleSide,
+} from "three";
+import {
+  FAR_DEPTH, MOVING_LAYER, PCSS_DEPTH_VERTEX, PcssShadow, clearAttachments, createDepthTarget, renderWithMaterial,
+} from "../pcss";
+
+const FRAGMENT = /* glsl */ `
+precision highp float;
+uniform float moving;
+in float vLightDepth;
+layout(location = 0) out float depth;
+layout(location = 1) out float movement;
+void main() {
+  depth = vLightDepth;
+  movement = moving;
+}`;
+
+/** The paper's order, or the one of Fig. 4.6 that it fixes (static first, all depth-tested into both). */
+export type MovementOrder = "moving-first" | "static-first";
+
+export class MovementShadowPass {
+  readonly target: WebGLRenderTarget;
+  private readonly material = new RawShaderMaterial({
+    glslVersion: GLSL3, vertexShader: PCSS_DEPTH_VERTEX, fragmentShader: FRAGMENT, side: DoubleSide,
+    uniforms: { moving: { value: 1 } },
+  });
+
+  constructor(mapSize: number, private readonly order: MovementOrder = "moving-first") {
+    this.target = createDepthTarget(mapSize, 2);
+    const movement = this.target.textures[1];
+    movement.type = UnsignedByteType;
+    movement.format = RedFormat;
+    movement.minFilter = LinearMipmapNearestFilter;
+    movement.magFilter = LinearFilter;
+    movement.generateMipmaps = true;
+  }
+
+  get depthMap(): Texture { return this.target.textures[0]; }
+  get movementMap(): Texture { return this.target.textures[1]; }
+  /** the coarsest mip level of the movement map */
+  get maxLevel(): number { return Math.log2(this.target.width); }
+
+  /**
+   * Render the depth and movement maps from `pcss`'s light camera and point its uniforms at the depth map.
+   * `lightMoved`: every shadow may have changed, so the whole movement map is set.
+   */
+  render(renderer: WebGLRenderer, scene: Scene, pcss: PcssShadow, lightMoved: boolean): void {
+    pcss.update();
+    const gl = renderer.getContext() as WebGL2RenderingContext;
+    renderer.setRenderTarget(this.target);
+    clearAttachments(renderer, [FAR_DEPTH, lightMoved ? 1 : 0]);
+    const phases = this.order === "moving-first"
+      ? [{ layer: MOVING_LAYER, moving: 1, release: false }, { layer: 0, moving: 0, release: true }]
+      : [{ layer: 0, moving: 0, release: false }, { layer: MOVING_LAYER, moving: 1, release: false }];
+    const camera = pcss.camera;
+    const mask = camera.layers.mask;
+    phases.forEach(({ layer, moving, release }, i) => {
+      const last = i === phases.length - 1;
+      camera.layers.set(layer);
+      this.material.uniforms.moving.value = moving;
+      this.movementMap.mipmapsAutoUpdate = last;    // mipmaps once, after the last phase
+      renderer.setRenderTarget(this.target);
+      if (release) gl.drawBuffers([gl.COLOR_ATTACHMENT0, gl.NONE]);
+      renderWithMaterial(renderer, scene, camera, this.material);
+      // three caches the draw buffers per framebuffer: restore what it believes is bound
+      if (release) gl.drawBuffers([gl.COLOR_ATTACHMENT0, gl.COLOR_ATTACHMENT1]);
+    });
+    camera.layers.mask = mask;
+    pcss.uniforms.pcssDepthMap.value = this.depthMap;
+  }
+
+  dispose(): void {
+    this.target.dispose();
+    this.material.dispose();
+  }
+}

@@ -1,0 +1,99 @@
+// Fast PCSS by temporal coherence (Schwärzler et al., i3D 2013; thesis chapter 4): PCSS values are kept
+// in a history buffer and reused where they reproject validly and the movement map says no moving object
+// can reach them; PCSS runs only for the rest. Moving objects are those on MOVING_LAYER (see setMoving).
+import { Camera, Matrix4, Object3D, Scene, Texture, WebGLRenderer } from "three";
+import { MOVING_LAYER, PcssOptions, PcssShadow } from "../pcss";
+import { FullscreenPass } from "./fullscreen";
+import { GBuffer } from "./gbuffer";
+import { HistoryBuffers } from "./history";
+import { MovementOrder, MovementShadowPass } from "./movementmap";
+import { ShadowRenderer } from "./pcssframe";
+import { Ablation, RefreshOptions, temporalResolveMaterial } from "./resolve";
+
+/** 4.3.3: periodic tiled refresh with bilinear reprojection, or Catmull-Rom reprojection alone. */
+export type ErrorControl = "tiled-refresh" | "catmull-rom";
+
+export interface TemporalPcssOptions extends PcssOptions {
+  errorControl?: ErrorControl;
+  refresh?: Partial<RefreshOptions>;
+  /** relative depth difference under which a reprojected history value counts as the same surface */
+  depthTolerance?: number;
+  /** the largest spread of shadow values a reprojection filter may resample (reproject.ts) */
+  sharpEdge?: number;
+  /** only for showing Fig. 4.6's artifacts: "static-first" */
+  movementOrder?: MovementOrder;
+  /** only for showing Fig. 4.7's artifacts and a trail */
+  ablation?: Ablation;
+}
+
+export const DEFAULT_REFRESH: RefreshOptions = { tile: 16, period: 16, blend: 0.5 };
+
+/** Put `object` and its descendants on the moving layer (and only there), or back on layer 0. */
+export function setMoving(object: Object3D, moving: boolean): void {
+  object.traverse((o) => o.layers.set(moving ? MOVING_LAYER : 0));
+}
+
+export class TemporalPcss implements ShadowRenderer {
+  readonly pcss: PcssShadow;
+  readonly gbuffer: GBuffer;
+  private readonly movement: MovementShadowPass;
+  private readonly history: HistoryBuffers;
+  private readonly fullscreen = new FullscreenPass();
+  private readonly material;
+  private readonly viewProjection = new Matrix4();
+  private readonly lightViewProjection = new Matrix4();
+  private readonly previousLightViewProjection = new Matrix4();
+  private frames = 0;
+
+  constructor(width: number, height: number, options: TemporalPcssOptions) {
+    const { errorControl = "tiled-refresh", depthTolerance = 0.02, sharpEdge = 0.15, movementOrder, ablation = {} } = options;
+    this.pcss = new PcssShadow(options);
+    this.gbuffer = new GBuffer(width, height);
+    this.movement = new MovementShadowPass(this.pcss.mapSize, movementOrder);
+    this.history = new HistoryBuffers(width, height);
+    const refresh = errorControl === "tiled-refresh" ? { ...DEFAULT_REFRESH, ...options.refresh } : null;
+    this.material = temporalResolveMaterial(this.pcss, errorControl === "catmull-rom" ? "catmull-rom" : "bilinear",
+      refresh, ablation);
+    const u = this.material.uniforms;
+    u.gPosition.value = this.gbuffer.position;
+    u.gNormal.value = this.gbuffer.normal;
+    u.movementMap.value = this.movement.movementMap;
+    u.movementMaxLevel.value = this.movement.maxLevel;
+    u.depthTolerance.value = depthTolerance;
+    u.sharpEdge.value = sharpEdge;
+  }
+
+  get shadow(): Texture { return this.history.latest; }
+  get status(): Texture { return this.history.latestStatus; }
+
+  render(renderer: WebGLRenderer, scene: Scene, camera: Camera): void {
+    const { pcss, material } = this;
+    const u = material.uniforms;
+    pcss.update();
+    this.lightViewProjection.multiplyMatrices(pcss.camera.projectionMatrix, pcss.camera.matrixWorldInverse);
+    const lightMoved = this.frames > 0 && !this.lightViewProjection.equals(this.previousLightViewProjection);
+    this.previousLightViewProjection.copy(this.lightViewProjection);
+    this.movement.render(renderer, scene, pcss, lightMoved);
+    this.gbuffer.render(renderer, scene, camera);   // updates camera.matrixWorldInverse
+
+    // last frame's view-projection is still in the uniform
+    this.viewProjection.multiplyMatrices(camera.projectionMatrix, camera.matrixWorldInverse);
+    u.cameraMoved.value = !this.viewProjection.equals(u.previousViewProjection.value);
+    u.historyMap.value = this.history.previous;
+    u.clock.value = this.frames;
+    this.fullscreen.render(renderer, material, this.history.current);
+
+    u.previousViewProjection.value.copy(this.viewProjection);
+    this.history.swap();
+    this.frames++;
+  }
+
+  setSize(width: number, height: number): void {
+    this.gbuffer.setSize(width, height);
+    this.history.setSize(width, height);
+  }
+
+  dispose(): void {
+    [this.pcss, this.gbuffer, this.movement, this.history, this.fullscreen, this.material].forEach((d) => d.dispose());
+  }
+}
