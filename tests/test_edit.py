@@ -233,6 +233,22 @@ def test_set_label(facade):
         project.apply({"op": "set_label", "polygon": wall, "label": "spaceship"})
 
 
+def test_unlabelled_polygons_get_the_labels_an_export_would_give(facade):
+    project, wall, windows = facade
+    for pid, record in list(project.model.polygons.items()):
+        project.apply({"op": "set_label", "polygon": pid, "label": ""})
+    labels = project.model.to_json(project.closed)["labels"]
+    assert sorted(labels.values()) == sorted(["ground"] + ["roof"] * 2 + ["wall"] * 6)  # loose windows: walls
+    assert all(r["label"] == "" for r in project.model.polygons.values())            # nothing stored
+    for window in windows:
+        project.apply({"op": "connect", "child": window, "parent": wall})
+    labels = project.model.to_json(project.closed)["labels"]
+    assert [labels[str(w)] for w in windows] == ["window", "window"]
+    assert {labels[str(p)] for p, r in project.model.polygons.items() if r["side_of"] is not None} == {"wall"}
+    project.apply({"op": "set_label", "polygon": windows[0], "label": "door"})      # a given label wins
+    assert project.model.to_json(project.closed)["labels"][str(windows[0])] == "door"
+
+
 def test_delete_polygon(facade):
     project, wall, windows = facade
     project.apply({"op": "connect", "child": windows[0], "parent": wall})

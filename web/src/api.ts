@@ -43,6 +43,8 @@ export interface Model {
   planes: Plane[];
   polygons: Polygon[];
   segments: Segment[];
+  /** Every polygon's label by id: its own, or the one derived from its geometry and hierarchy. */
+  labels: Record<string, string>;
   selection: Selection | null;
   closed: boolean;
   result?: unknown;

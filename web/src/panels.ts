@@ -36,7 +36,8 @@ function propertiesOf(actions: PanelActions): HTMLElement {
   const label = h(
     "select",
     { id: "label", "aria-label": "label", change: () => void store.apply({ op: "set_label", polygon: polygon.id, label: label.value }) },
-    ...LABELS.map((name) => h("option", { value: name, selected: name === polygon.label }, name || "(none)")),
+    ...LABELS.map((name) => h("option", { value: name, selected: name === polygon.label },
+      name || `(auto: ${store.model?.labels[polygon.id] || "none"})`)),
   );
   return h(
     "div",
@@ -141,7 +142,7 @@ function hierarchy(store: Store): HTMLElement {
           "li",
           { class: polygon.id === selected ? "selected" : "", "data-polygon": String(polygon.id) },
           h("span", { click: () => void store.apply({ op: "select", kind: "polygon", id: polygon.id }) },
-            `${polygon.id} ${polygon.label || "(none)"}${extra}`),
+            `${polygon.id} ${polygon.label || store.model?.labels[polygon.id] || "(none)"}${extra}`),
         );
         if (children.has(polygon.id)) item.append(list(polygon.id));
         return item;

@@ -38,7 +38,7 @@ export class PolygonLayer {
   setModel(model: Model): void {
     this.dispose();
     for (const polygon of model.polygons) {
-      const object = buildPolygon(polygon, this.origin);
+      const object = buildPolygon(polygon, model.labels[polygon.id] ?? polygon.label, this.origin);
       this.objects.set(polygon.id, object);
       this.group.add(object.mesh, object.outline);
     }
@@ -79,13 +79,14 @@ export class PolygonLayer {
   }
 }
 
-function buildPolygon(polygon: Polygon, origin: THREE.Vector3): PolygonObject {
+/** `label`: the polygon's own, or the one the server derives where none is set. */
+function buildPolygon(polygon: Polygon, label: string, origin: THREE.Vector3): PolygonObject {
   const rings3d = [polygon.vertices3d, ...polygon.holes3d];
   const geometry = new THREE.BufferGeometry();
   geometry.setAttribute("position", new THREE.Float32BufferAttribute(flatten(rings3d.flat(), origin), 3));
   geometry.setIndex(triangulate(polygon.outer, polygon.holes));
   geometry.computeVertexNormals();
-  const base = new THREE.Color(LABEL_COLORS[polygon.label] ?? LABEL_COLORS[""]);
+  const base = new THREE.Color(LABEL_COLORS[label] ?? LABEL_COLORS[""]);
   const material = new THREE.MeshLambertMaterial({
     color: base.clone(),
     side: THREE.DoubleSide,

@@ -14,9 +14,11 @@ Labels a person gave are kept.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
-from snapwright.export.scene import Building, Part, outward_normal
+from snapwright.export.scene import Building, outward_normal
 
 GROUND_COSINE = np.cos(np.radians(10.0))
 ROOF_SINE = np.sin(np.radians(15.0))
@@ -24,32 +26,52 @@ GROUND_BAND = 0.01        # x diagonal
 DOOR_BAND = 0.15          # x the opening's own height
 
 
+@dataclass(frozen=True)
+class Face:
+    """What the rules look at: the outward normal, the lowest and highest corner, the hierarchy."""
+
+    normal: np.ndarray
+    low: float
+    high: float
+    parent: int | None
+    side_of: int | None
+    label: str = ""           # a label a person gave, kept
+
+
 def complete_labels(building: Building) -> None:
     """Give every unlabelled part of ``building`` a label by the rules above (in place)."""
     if not building.parts:
         return
-    z = building.vertices[:, 2]
-    bottom = float(z.min())
+    faces = {}
+    for part in building.parts:
+        heights = building.vertices[np.concatenate(part.rings), 2]
+        faces[part.id] = Face(outward_normal(building, part), float(heights.min()), float(heights.max()),
+                              part.parent, part.side_of, part.label)
     diagonal = float(np.linalg.norm(np.ptp(building.vertices, axis=0)))
-    # parents first: a reveal takes the label its parent ends with
-    for part in sorted(building.parts, key=lambda p: p.side_of is not None):
-        if part.label:
-            continue
-        part.label = _label(building, part, bottom, diagonal)
+    labels = derived_labels(faces, float(building.vertices[:, 2].min()), diagonal)
+    for part in building.parts:
+        part.label = labels[part.id]
 
 
-def _label(building: Building, part: Part, bottom: float, diagonal: float) -> str:
-    normal = outward_normal(building, part)
-    heights = building.vertices[np.concatenate(part.rings), 2]
-    if part.side_of is not None:
-        parent = building.part(part.parent) if part.parent is not None else None
-        owner = building.part(parent.parent) if parent is not None and parent.parent is not None else None
-        return owner.label if owner is not None and owner.label else "wall"
-    if part.parent is not None:
-        height = float(np.ptp(heights))
-        return "door" if heights.min() - bottom <= DOOR_BAND * max(height, 1e-12) else "window"
-    if normal[2] < -GROUND_COSINE and heights.max() - bottom <= GROUND_BAND * diagonal:
+def derived_labels(faces: dict[int, Face], bottom: float, diagonal: float) -> dict[int, str]:
+    """Every face's label: its own where set, else the rules' (parents before reveals)."""
+    labels: dict[int, str] = {}
+    for key in sorted(faces, key=lambda k: faces[k].side_of is not None):
+        face = faces[key]
+        labels[key] = face.label or _label(faces, labels, face, bottom, diagonal)
+    return labels
+
+
+def _label(faces: dict[int, Face], labels: dict[int, str], face: Face, bottom: float, diagonal: float) -> str:
+    if face.side_of is not None:
+        parent = faces.get(face.parent) if face.parent is not None else None
+        owner = parent.parent if parent is not None else None
+        return (labels.get(owner) or "wall") if owner is not None else "wall"
+    if face.parent is not None:
+        height = face.high - face.low
+        return "door" if face.low - bottom <= DOOR_BAND * max(height, 1e-12) else "window"
+    if face.normal[2] < -GROUND_COSINE and face.high - bottom <= GROUND_BAND * diagonal:
         return "ground"
-    if normal[2] > ROOF_SINE:
+    if face.normal[2] > ROOF_SINE:
         return "roof"
     return "wall"

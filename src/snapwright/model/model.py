@@ -119,8 +119,38 @@ class Model:
         planes = [self._plane_json(k) for k in sorted(self.planes)]
         polygons = [self._polygon_json(k) for k in sorted(self.polygons)]
         segments = [{"id": k, **s} for k, s in sorted(self.segments.items())]
-        return {"planes": planes, "polygons": polygons, "segments": segments,
+        return {"planes": planes, "polygons": polygons, "segments": segments, "labels": self.labels(),
                 "selection": self.state["selection"], "closed": bool(closed)}
+
+    def labels(self) -> dict[str, str]:
+        """Every polygon's label (JSON keys: ids as text): its own, else what an export would give it."""
+        from snapwright.export.semantics import derived_labels
+
+        faces = {k: self._face(k) for k in self.polygons}
+        if not faces:
+            return {}
+        lows = np.array([[f.low, f.high] for f in faces.values()])
+        corners = np.concatenate([self._json[("face", k)][2] for k in faces])
+        diagonal = float(np.linalg.norm(np.ptp(corners, axis=0)))
+        labels = derived_labels(faces, float(lows.min()), diagonal)
+        return {str(k): label for k, label in labels.items()}
+
+    def _face(self, k: int):
+        """What the labelling rules need of polygon ``k``, kept with its record and plane."""
+        from snapwright.export.semantics import Face
+        from snapwright.geometry import newell_normal
+
+        record = self.polygons[k]
+        plane_record = self.planes[record["plane"]]
+        cached = self._json.get(("face", k))
+        if cached is None or cached[0] is not record or cached[1] is not plane_record:
+            rings = self.rings_3d(k)
+            corners = np.concatenate(rings)
+            face = Face(newell_normal(rings[0]), float(corners[:, 2].min()), float(corners[:, 2].max()),
+                        record["parent"], record["side_of"], record["label"])
+            cached = (record, plane_record, corners, face)
+            self._json[("face", k)] = cached
+        return cached[3]
 
     # records are never changed in place, so an entry made for the same record objects still holds
     def _plane_json(self, k: int) -> dict:
