@@ -28,6 +28,13 @@ def _synth(args: argparse.Namespace) -> None:
     from snapwright.io import write_cloud, write_mesh
     from snapwright.synth import ScanSettings, make_building, simulate_scan
 
+    photo_options = {"--width": args.width, "--height": args.height, "--fov": args.fov,
+                     "--pixel-noise": args.pixel_noise, "--exposure": args.exposure, "--max-points": args.max_points}
+    if args.photos is not None:
+        return _synth_photos(args, photo_options)
+    given = [name for name, value in photo_options.items() if value is not None]
+    if given or args.no_distortion:
+        raise SnapwrightError("applies to photos only; add --photos N", given[0] if given else "--no-distortion")
     settings = ScanSettings(density=args.density, noise=args.noise, holes=args.holes, outliers=args.outliers,
                             scanners=args.scanners, seed=args.seed, normals=not args.no_normals)
     settings.check()
@@ -37,6 +44,29 @@ def _synth(args: argparse.Namespace) -> None:
         raise SnapwrightError("the scan saw no point of the building; raise --density or change --scanners", "synth")
     write_cloud(cloud, args.output)
     print(f"{args.output}: {len(cloud):,} points of a {args.type} building (seed {args.seed}, {args.scanners} scanners)")
+    if args.truth:
+        write_mesh(truth, args.truth)
+        print(f"{args.truth}: ground truth, {len(truth.faces)} polygons")
+
+
+def _synth_photos(args: argparse.Namespace, options: dict) -> None:
+    from snapwright.io import write_mesh
+    from snapwright.synth import make_building
+    from snapwright.synth.photos import PhotoSettings, synthesize_network
+
+    fields = {"--width": "width", "--height": "height", "--fov": "fov", "--pixel-noise": "noise",
+              "--exposure": "exposure", "--max-points": "max_points"}
+    chosen = {fields[option]: value for option, value in options.items() if value is not None}
+    settings = PhotoSettings(photos=args.photos, seed=args.seed, distortion=not args.no_distortion, **chosen)
+    settings.check()
+    if Path(args.output).exists() and not Path(args.output).is_dir():
+        raise SnapwrightError("is a file; --photos writes a folder (images/, sparse/, synth.json)", args.output)
+    truth = make_building(args.type, args.seed, details=not args.no_details)
+    made = synthesize_network(args.type, settings, args.output, progress=sys.stderr.isatty(), truth=truth)
+    summary = made.summary
+    print(f"{args.output}: {summary['photos']} photos of {settings.width} x {settings.height} of a {args.type} "
+          f"building (seed {args.seed}), {summary['points']:,} points with {summary['observations']:,} "
+          f"observations; COLMAP text model in {Path(args.output) / 'sparse'}")
     if args.truth:
         write_mesh(truth, args.truth)
         print(f"{args.truth}: ground truth, {len(truth.faces)} polygons")
@@ -123,7 +153,8 @@ def _project_create(args: argparse.Namespace) -> None:
               f"{'closed' if project.closed else 'not closed'}")
         project.close()
         return
-    cloud = read_cloud(args.cloud, voxel=args.voxel, progress=True)
+    network = _network_for_project(args)
+    cloud = network.cloud if network is not None else read_cloud(args.cloud, voxel=args.voxel, progress=True)
     with progress_bar(100, "reconstructing", enabled=sys.stderr.isatty(), unit="%") as bar:
         done = [0.0]
 
@@ -133,12 +164,53 @@ def _project_create(args: argparse.Namespace) -> None:
             if hasattr(bar, "set_postfix_str"):
                 bar.set_postfix_str(stage)
 
-        project = Project.create(output, cloud, source=args.cloud, embed_cloud=not args.reference_cloud,
-                                 progress=advance, **params)
+        project = Project.create(output, cloud, source=args.cloud,
+                                 embed_cloud=network is not None or not args.reference_cloud, progress=advance,
+                                 network=None if network is None else network.cache, **params)
     model = project.model
     print(f"{output}: {len(model.polygons)} polygons on {len(model.planes)} planes from "
           f"{len(model.segments)} segments of {len(cloud):,} points, {'closed' if project.closed else 'not closed'}")
     project.close()
+
+
+class _ImportedNetwork:
+    def __init__(self, cache, cloud) -> None:
+        self.cache, self.cloud = cache, cloud
+
+
+def _network_for_project(args: argparse.Namespace) -> "_ImportedNetwork | None":
+    """A network folder or file given to ``project create``: read, with neighbourhoods and LSD
+    segments computed (progress bar), and its points as the cloud to reconstruct."""
+    from snapwright.io import PointCloud
+    from snapwright.io.networks import network_kind, read_network
+    from snapwright.io.progress import progress_bar
+    from snapwright.photo.cache import prepare_network
+
+    path = Path(args.cloud)
+    if not path.is_dir() and path.suffix.lower() not in (".out", ".xml"):
+        return None
+    if network_kind(path) is None:
+        return None if not path.is_dir() else read_network(path)   # read_network names what is missing
+    network = read_network(path)
+    if len(network.points) == 0:
+        raise SnapwrightError("the network has no points to reconstruct", path)
+    with progress_bar(len(network.shots), "line segments", enabled=sys.stderr.isatty(), unit="shot") as bar:
+        cache = prepare_network(network, max_side=args.lsd_max_side, advance=bar.update)
+    cloud = PointCloud(network.points.copy(), colors=None if network.colors is None else network.colors.copy())
+    return _ImportedNetwork(cache, cloud)
+
+
+def _network_info(args: argparse.Namespace) -> None:
+    from snapwright.io.networks import read_network
+    from snapwright.photo.report import format_network_report, network_report
+
+    report = network_report(read_network(args.path))
+    if args.json:
+        print(json.dumps(report, indent=2))
+    else:
+        print(format_network_report(report))
+    for warning in report["warnings"]:
+        print(f"snapwright: {args.path}: warning: {warning}", file=sys.stderr)
 
 
 def _project_info(args: argparse.Namespace) -> None:
@@ -233,11 +305,14 @@ def build_parser() -> argparse.ArgumentParser:
     info.add_argument("--json", action="store_true", help="print one JSON object")
     info.set_defaults(run=_info)
 
-    synth = commands.add_parser("synth", help="a synthetic scan of a parametric building, with its ground truth",
-                                description="Make a synthetic building and simulate a laser scan of it.")
-    synth.add_argument("type", choices=sorted(BUILDING_TYPES), metavar="TYPE",
-                       help="building type: " + ", ".join(sorted(BUILDING_TYPES)))
-    synth.add_argument("-o", "--output", required=True, help="cloud to write (.ply .las .laz .xyz .e57 ...)")
+    synth = commands.add_parser("synth", help="a synthetic scan or photo network of a parametric building, "
+                                              "with its ground truth",
+                                description="Make a synthetic building and simulate a laser scan of it, or "
+                                            "(--photos N) photograph it: textured photos from known cameras and "
+                                            "a sparse feature cloud, written as a COLMAP text model.")
+    synth.add_argument("type", metavar="TYPE", help="building type: " + ", ".join(sorted(BUILDING_TYPES)))
+    synth.add_argument("-o", "--output", required=True,
+                       help="cloud to write (.ply .las .laz .xyz .e57 ...); with --photos, the folder to write")
     synth.add_argument("--truth", help="ground-truth model to write (.obj or .ply), faces grouped by label")
     synth.add_argument("--noise", type=float, default=0.0,
                        help="Gaussian noise, standard deviation per coordinate as a fraction of the truth's "
@@ -252,6 +327,20 @@ def build_parser() -> argparse.ArgumentParser:
     synth.add_argument("--no-normals", action="store_true", help="leave normals out of the cloud")
     synth.add_argument("--no-details", action="store_true",
                        help="the bare volumes: no windows, doors or other openings")
+    photos = synth.add_argument_group("photos", "a photogrammetric network instead of a scan: OUTPUT/images/*.jpg, "
+                                      "OUTPUT/sparse/{cameras,images,points3D}.txt, OUTPUT/synth.json")
+    photos.add_argument("--photos", type=int, metavar="N", help="number of photos (eye height and about one in four "
+                        "from higher up, all around the building)")
+    photos.add_argument("--width", type=int, help="image width in pixels (default 1024)")
+    photos.add_argument("--height", type=int, help="image height in pixels (default 768)")
+    photos.add_argument("--fov", type=float, help="horizontal field of view in degrees (default 60)")
+    photos.add_argument("--no-distortion", action="store_true",
+                        help="an ideal PINHOLE camera instead of OPENCV with mild lens distortion")
+    photos.add_argument("--pixel-noise", type=float, help="standard deviation of the observations in pixels "
+                        "(default 0.3)")
+    photos.add_argument("--exposure", type=float, help="per-photo exposure gain uniform in [1 - E, 1 + E] "
+                        "(default 0.1)")
+    photos.add_argument("--max-points", type=int, help="at most this many sparse points (default 5000)")
     synth.set_defaults(run=_synth)
 
     evaluate = commands.add_parser("evaluate", help="Metro-style distances and watertightness of a model",
@@ -290,7 +379,11 @@ def build_parser() -> argparse.ArgumentParser:
         "create", help="reconstruct a cloud into a new project",
         description="Reconstruct the cloud automatically and store cloud, segments and model in one "
                     "SQLite project file, ready for editing (snapwright serve).")
-    create.add_argument("cloud", help="the point cloud (or a model, .obj or .ply with faces, to edit as it is)")
+    create.add_argument("cloud", help="the point cloud (or a model, .obj or .ply with faces, to edit as it is; or a "
+                                      "photo network: a COLMAP model folder, Bundler bundle.out, Metashape XML)")
+    create.add_argument("--lsd-max-side", type=int, metavar="PX",
+                        help="for a photo network: detect line segments on copies of the photos at most this "
+                             "many pixels on their longer side (default: full resolution)")
     create.add_argument("-o", "--output", required=True, help="the project file to make (NAME.snapwright)")
     create.add_argument("--reference-cloud", action="store_true",
                         help="keep only the cloud's path in the project instead of a copy of its points")
@@ -300,6 +393,19 @@ def build_parser() -> argparse.ArgumentParser:
     show.add_argument("project", help="the project file")
     show.add_argument("--json", action="store_true", help="print one JSON object")
     show.set_defaults(run=_project_info)
+
+    network = commands.add_parser("network", help="inspect a photogrammetric network (cameras, shots, points)")
+    network_commands = network.add_subparsers(dest="network_command", required=True, metavar="ACTION")
+    network_info = network_commands.add_parser(
+        "info", help="shots, points, reprojection error and a check of the camera conventions",
+        description="Read a COLMAP model (text or binary), a Bundler bundle.out + list.txt, an Agisoft "
+                    "Metashape camera XML (+ its cloud) or Strecha .camera files and report shots, points, "
+                    "the mean (per point, as COLMAP) and max reprojection error in pixels, the share of "
+                    "observations in front of their camera and whether a half-pixel shift of the pixel "
+                    "origin fits better (a warning if so).")
+    network_info.add_argument("path", help="the network's folder or file")
+    network_info.add_argument("--json", action="store_true", help="print one JSON object")
+    network_info.set_defaults(run=_network_info)
 
     export = commands.add_parser(
         "export", help="write a project's model for CAD, GIS and BIM tools",

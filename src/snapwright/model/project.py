@@ -48,8 +48,11 @@ class Project:
 
     @classmethod
     def create(cls, path: str | os.PathLike, cloud: PointCloud, *, source: str | os.PathLike | None = None,
-               embed_cloud: bool = True, progress: Progress | None = None, **params) -> "Project":
-        """Reconstruct ``cloud`` (``params`` as for :func:`snapwright.reconstruct`) into a new project."""
+               embed_cloud: bool = True, progress: Progress | None = None, network=None, **params) -> "Project":
+        """Reconstruct ``cloud`` (``params`` as for :func:`snapwright.reconstruct`) into a new project.
+
+        ``network``, a :class:`snapwright.photo.cache.NetworkCache` whose points are ``cloud``, is
+        kept in the project beside it (shots, observations, neighbourhoods, LSD segments)."""
         from snapwright.recon.pipeline import reconstruct
 
         if not embed_cloud and source is None:
@@ -58,17 +61,21 @@ class Project:
         if progress:
             progress("writing the project", 0.97)
         project = cls.from_reconstruction(path, cloud, reconstruction, params, source=source,
-                                          embed_cloud=embed_cloud)
+                                          embed_cloud=embed_cloud, network=network)
         if progress:
             progress("done", 1.0)
         return project
 
     @classmethod
     def from_reconstruction(cls, path: str | os.PathLike, cloud: PointCloud, reconstruction, params: dict,
-                            *, source: str | os.PathLike | None = None, embed_cloud: bool = True) -> "Project":
+                            *, source: str | os.PathLike | None = None, embed_cloud: bool = True,
+                            network=None) -> "Project":
         """A project of a reconstruction already made from ``cloud`` with ``params``."""
-        return cls._new(path, lambda store: _write_reconstruction(store, cloud, reconstruction, params, source,
-                                                                  embed_cloud))
+        def fill(store: Store) -> None:
+            _write_reconstruction(store, cloud, reconstruction, params, source, embed_cloud)
+            if network is not None:
+                network.write(store)
+        return cls._new(path, fill)
 
     @classmethod
     def from_polygons(cls, path: str | os.PathLike, polygons: list[PlanarPolygon],

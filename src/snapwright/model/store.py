@@ -6,6 +6,8 @@ Tables:
   cloud's source path.
 - ``arrays(name, dtype, shape, data)``: the cloud (``points`` float64, ``normals`` float32,
   ``colors`` uint8) unless only referenced, and ``labels`` (int32 segment per point).
+  A project made from a photo network also holds meta ``network`` and ``network_*`` arrays (see
+  :mod:`snapwright.photo.cache`).
 - ``records(kind, key, data)``: the model's current records (see :mod:`snapwright.model.model`).
 - ``ops(seq, name, args, diff, status, at, seconds)``: every edit with its before/after records;
   status ``done`` (on the undo stack), ``undone`` (on the redo stack) or ``discarded`` (undone,

@@ -25,6 +25,7 @@ CAMERA_MODELS: dict[str, tuple[str, ...]] = {
     "SIMPLE_RADIAL": ("f", "cx", "cy", "k"),
     "RADIAL": ("f", "cx", "cy", "k1", "k2"),
     "OPENCV": ("fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2"),
+    "FULL_OPENCV": ("fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3", "k4", "k5", "k6"),
 }
 
 
@@ -74,6 +75,9 @@ class Camera:
             radial = 1 + p["k1"] * r2 + p["k2"] * r2 * r2
             return xy * radial[:, None]
         radial = 1 + p["k1"] * r2 + p["k2"] * r2 * r2   # OPENCV
+        if self.model == "FULL_OPENCV":                  # OpenCV's rational model
+            r6 = r2 * r2 * r2
+            radial = (radial + p["k3"] * r6) / (1 + p["k4"] * r2 + p["k5"] * r2 * r2 + p["k6"] * r6)
         dx = 2 * p["p1"] * x * y + p["p2"] * (r2 + 2 * x * x)
         dy = p["p1"] * (r2 + 2 * y * y) + 2 * p["p2"] * x * y
         return np.column_stack([x * radial + dx, y * radial + dy])
@@ -159,11 +163,54 @@ class Network:
             raise SnapwrightError(f"{len(self.observations)} observation lists for {len(self.points)} points",
                                   self.source or None)
 
-    def reprojection_errors(self) -> np.ndarray:
-        """The pixel distance of every observation from its point's projection (all observations)."""
-        errors = []
-        for point, seen in zip(self.points, self.observations):
-            for shot_id, x, y in seen:
-                pixel, _ = self.shots[shot_id].project(point)
-                errors.append(np.hypot(pixel[0, 0] - x, pixel[0, 1] - y))
-        return np.asarray(errors)
+    @property
+    def cameras(self) -> dict[int, Camera]:
+        """The cameras the shots use, by camera id."""
+        return {shot.camera.id: shot.camera for shot in self.shots.values()}
+
+    def observation_table(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """All observations as flat arrays: point index (M,) int64, shot id (M,) int64 and pixel
+        (M, 2) float64, in point order and, within a point, in the order of its list."""
+        counts = np.fromiter((len(seen) for seen in self.observations), dtype=np.int64, count=len(self.observations))
+        total = int(counts.sum()) if len(counts) else 0
+        point_index = np.repeat(np.arange(len(counts), dtype=np.int64), counts)
+        flat = np.fromiter((value for seen in self.observations for entry in seen for value in entry),
+                           dtype=np.float64, count=3 * total).reshape(total, 3)
+        return point_index, flat[:, 0].astype(np.int64), flat[:, 1:].copy()
+
+    def reprojection_errors(self, *, offset: float = 0.0) -> np.ndarray:
+        """The pixel distance of every observation from its point's projection (all observations, in
+        :meth:`observation_table` order). ``offset`` is added to both pixel coordinates of the
+        observations first (+0.5 reads pixels whose top-left centre is at (0, 0) in COLMAP's
+        convention; used by the convention check)."""
+        point_index, shot_ids, xy = self.observation_table()
+        errors = np.empty(len(shot_ids))
+        unknown = set(np.unique(shot_ids).tolist()) - set(self.shots)
+        if unknown:
+            raise SnapwrightError(f"observations refer to shots {sorted(unknown)[:5]} the network does not have",
+                                  self.source or None)
+        for shot_id in np.unique(shot_ids):
+            rows = np.flatnonzero(shot_ids == shot_id)
+            pixel, _ = self.shots[int(shot_id)].project(self.points[point_index[rows]])
+            errors[rows] = np.hypot(pixel[:, 0] - xy[rows, 0] - offset, pixel[:, 1] - xy[rows, 1] - offset)
+        return errors
+
+    def depths(self) -> np.ndarray:
+        """Depth of every observed point in the camera of each observation (observation_table order);
+        positive means in front of the camera."""
+        point_index, shot_ids, _ = self.observation_table()
+        depths = np.empty(len(shot_ids))
+        for shot_id in np.unique(shot_ids):
+            rows = np.flatnonzero(shot_ids == shot_id)
+            shot = self.shots[int(shot_id)]
+            depths[rows] = self.points[point_index[rows]] @ shot.R[2] + shot.t[2]
+        return depths
+
+    def point_errors(self) -> np.ndarray:
+        """Mean reprojection error per point (N,) in pixels; NaN for a point nobody observes."""
+        point_index, _, _ = self.observation_table()
+        errors = self.reprojection_errors()
+        counts = np.bincount(point_index, minlength=len(self.points)).astype(np.float64)
+        sums = np.bincount(point_index, weights=errors, minlength=len(self.points))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return sums / counts

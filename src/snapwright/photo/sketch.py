@@ -1,0 +1,241 @@
+"""Edge snapping of a coarse polygon sketched on a shot (thesis 6.5.2, figure 6.3).
+
+Each sketched edge looks for LSD segments (:mod:`snapwright.photo.lines`) that are nearly parallel
+to it and close to it over part of its length; the best-supported line among them (collinear pieces
+of one broken image edge add up) replaces the edge, fitted by total least squares through the
+pieces. Corners become the intersections of consecutive edge lines; an edge without a match keeps
+its sketched line, so its corners slide along it to meet snapped neighbours, and a corner between
+two unmatched edges stays where it was sketched.
+
+Pixels throughout, in the convention of the segments (normally the network's: top-left pixel
+centre at 0.5, 0.5). Speed: segments are filtered with vectorised tests, first against the
+sketch's bounding box grown by the distance tolerance, then per edge; a sketch against the ~15 000
+segments of a 12-megapixel photo takes about a millisecond (BENCHMARKS.md, "Photo sketching").
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from snapwright.errors import SnapwrightError
+
+#: default distance tolerance as a fraction of the image diagonal
+DISTANCE_FRACTION = 0.015
+
+
+@dataclass(frozen=True)
+class PreparedSegments:
+    """Segments with what every sketch needs precomputed (build once per shot and reuse):
+    ``lines`` (N, 4) x1 y1 x2 y2, ``start`` / ``end`` (N, 2), unit ``direction`` (N, 2),
+    ``length`` (N,), ``box`` (N, 4) xmin ymin xmax ymax."""
+
+    lines: np.ndarray
+    start: np.ndarray
+    end: np.ndarray
+    direction: np.ndarray
+    length: np.ndarray
+    box: np.ndarray
+
+
+def prepare_segments(segments: np.ndarray | PreparedSegments, min_length: float = 0.0) -> PreparedSegments:
+    """(N, 4+) segments (extra columns such as a width are ignored) ready for :func:`snap_sketch`;
+    segments shorter than ``min_length`` pixels, degenerate or not finite are left out."""
+    if isinstance(segments, PreparedSegments):
+        return segments
+    lines = np.asarray(segments, dtype=np.float64)
+    if lines.size == 0:
+        lines = np.zeros((0, 4))
+    if lines.ndim != 2 or lines.shape[1] < 4:
+        raise SnapwrightError(f"expected (N, 4) segments x1 y1 x2 y2, got shape {lines.shape}", "segments")
+    lines = lines[:, :4]
+    delta = lines[:, 2:] - lines[:, :2]
+    length = np.hypot(delta[:, 0], delta[:, 1])
+    keep = np.isfinite(lines).all(axis=1) & (length > max(min_length, 1e-9))
+    lines, delta, length = lines[keep], delta[keep], length[keep]
+    box = np.column_stack([np.minimum(lines[:, 0], lines[:, 2]), np.minimum(lines[:, 1], lines[:, 3]),
+                           np.maximum(lines[:, 0], lines[:, 2]), np.maximum(lines[:, 1], lines[:, 3])])
+    return PreparedSegments(lines, lines[:, :2].copy(), lines[:, 2:].copy(), delta / length[:, None], length, box)
+
+
+@dataclass(frozen=True)
+class SketchSnap:
+    """The outcome of :func:`snap_sketch` for a sketch of K corners (edge i runs from corner i to
+    corner i + 1, the last back to the first).
+
+    ``corners`` (K, 2) the snapped polygon; ``sketch`` (K, 2) as drawn; ``snapped`` (K,) bool per
+    edge; ``segment`` (K,) the index (into the prepared segments) of the segment each edge matched,
+    -1 for none; ``support`` (K,) the fraction of each edge's length covered by its matched line;
+    ``lines`` (K, 4) each edge's final line as a point and a unit direction (x, y, dx, dy)."""
+
+    corners: np.ndarray
+    sketch: np.ndarray
+    snapped: np.ndarray
+    segment: np.ndarray
+    support: np.ndarray
+    lines: np.ndarray
+
+    @property
+    def shifts(self) -> np.ndarray:
+        """(K,) how far each corner moved, in pixels."""
+        return np.hypot(*(self.corners - self.sketch).T)
+
+
+def check_sketch(sketch: np.ndarray, name: str = "sketch") -> np.ndarray:
+    """The sketch as a (K, 2) float array with K >= 3 distinct corners (a repeated closing corner is
+    dropped); a SnapwrightError for an empty, short, non-finite or zero-area sketch."""
+    corners = np.asarray(sketch, dtype=np.float64)
+    if corners.size == 0:
+        raise SnapwrightError("the sketch is empty", name)
+    if corners.ndim != 2 or corners.shape[1] != 2:
+        raise SnapwrightError(f"expected (K, 2) pixel corners, got shape {corners.shape}", name)
+    if not np.all(np.isfinite(corners)):
+        raise SnapwrightError("the sketch has NaN or infinite coordinates", name)
+    if len(corners) > 1 and np.allclose(corners[0], corners[-1]):
+        corners = corners[:-1]
+    step = np.hypot(*(np.roll(corners, -1, axis=0) - corners).T)
+    corners = corners[step > 1e-9] if len(corners) > 1 else corners
+    if len(corners) < 3:
+        raise SnapwrightError(f"a polygon needs at least 3 distinct corners, got {len(corners)}", name)
+    x, y = corners[:, 0], corners[:, 1]
+    area = 0.5 * abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+    if area <= 1e-9 * max(1.0, float(np.ptp(corners, axis=0).max()) ** 2):
+        raise SnapwrightError("the sketch encloses no area (all corners on one line)", name)
+    return corners
+
+
+def snap_sketch(sketch: np.ndarray, segments: np.ndarray | PreparedSegments,
+                image_size: tuple[int, int] | None = None, *, angle_tolerance: float = 10.0,
+                distance_tolerance: float | None = None, min_overlap: float = 0.4,
+                collinear_tolerance: float = 1.5, min_corner_angle: float = 15.0) -> SketchSnap:
+    """Snap the edges of ``sketch`` (K, 2) pixels to ``segments`` ((N, 4) x1 y1 x2 y2 or
+    :func:`prepare_segments`).
+
+    An edge matches a segment that is within ``angle_tolerance`` degrees of parallel and whose part
+    beside the edge lies within ``distance_tolerance`` pixels of the edge's line (default
+    1.5% of the diagonal of ``image_size`` = (width, height)). Segments on one line (within
+    ``collinear_tolerance`` pixels and 2 degrees) pool their overlap with the edge; the line with the
+    most overlap, discounted by its distance, wins when that overlap is at least ``min_overlap`` of
+    the edge's length. Consecutive lines closer than ``min_corner_angle`` degrees to parallel do
+    not intersect reliably: their corner is the sketched corner moved onto them instead.
+    """
+    corners = check_sketch(sketch)
+    prepared = prepare_segments(segments)
+    if distance_tolerance is None:
+        if image_size is None:
+            raise SnapwrightError("give the image size (width, height) or a distance tolerance in pixels",
+                                  "image_size")
+        width, height = (float(v) for v in image_size)
+        if not (width > 0 and height > 0):
+            raise SnapwrightError(f"must be positive, got {image_size}", "image_size")
+        distance_tolerance = DISTANCE_FRACTION * float(np.hypot(width, height))
+    if not distance_tolerance > 0:
+        raise SnapwrightError(f"must be positive, got {distance_tolerance}", "distance_tolerance")
+    if not 0 < angle_tolerance < 90:
+        raise SnapwrightError(f"must lie between 0 and 90 degrees, got {angle_tolerance}", "angle_tolerance")
+    count = len(corners)
+
+    # every segment that could be near any edge: boxes overlapping the sketch's box, grown
+    low = corners.min(axis=0) - distance_tolerance
+    high = corners.max(axis=0) + distance_tolerance
+    box = prepared.box
+    near = np.flatnonzero((box[:, 0] <= high[0]) & (box[:, 2] >= low[0]) &
+                          (box[:, 1] <= high[1]) & (box[:, 3] >= low[1]))
+    start, end = prepared.start[near], prepared.end[near]
+    direction, length = prepared.direction[near], prepared.length[near]
+
+    sin_tolerance = np.sin(np.radians(angle_tolerance))
+    sin_collinear = np.sin(np.radians(2.0))
+    lines = np.zeros((count, 4))
+    snapped = np.zeros(count, dtype=bool)
+    matched = np.full(count, -1, dtype=np.int64)
+    support = np.zeros(count)
+    for i in range(count):
+        a, b = corners[i], corners[(i + 1) % count]
+        edge_length = float(np.hypot(*(b - a)))
+        d = (b - a) / edge_length
+        normal = np.array([-d[1], d[0]])
+        lines[i] = (a[0], a[1], d[0], d[1])
+        if len(near) == 0:
+            continue
+        parallel = np.abs(direction @ normal) <= sin_tolerance          # |sin| of the angle
+        s1, s2 = (start - a) @ d, (end - a) @ d                          # along the edge
+        e1, e2 = (start - a) @ normal, (end - a) @ normal                # across it
+        lo = np.maximum(np.minimum(s1, s2), 0.0)
+        hi = np.minimum(np.maximum(s1, s2), edge_length)
+        overlap = hi - lo
+        ok = parallel & (overlap > 0)
+        if not ok.any():
+            continue
+        rows = np.flatnonzero(ok)
+        s1, s2, e1, e2, lo, hi = s1[rows], s2[rows], e1[rows], e2[rows], lo[rows], hi[rows]
+        span = np.where(np.abs(s2 - s1) > 1e-12, s2 - s1, 1.0)
+        e_lo = e1 + (e2 - e1) * (lo - s1) / span                         # across, at the clipped ends
+        e_hi = e1 + (e2 - e1) * (hi - s1) / span
+        distance = np.maximum(np.abs(e_lo), np.abs(e_hi))
+        close = distance <= distance_tolerance
+        if not close.any():
+            continue
+        rows, overlap_c, distance = rows[close], (hi - lo)[close], distance[close]
+        p, q, u = start[rows], end[rows], direction[rows]
+        middle = 0.5 * (p + q)
+        # pooled support of collinear pieces: j counts for i when it lies on i's line
+        across = np.abs(np.einsum("ijk,ik->ij", middle[None, :, :] - middle[:, None, :],
+                                  np.column_stack([-u[:, 1], u[:, 0]])))     # j's middle off i's line
+        turn = np.abs(u[:, None, 0] * u[None, :, 1] - u[:, None, 1] * u[None, :, 0])
+        together = (across <= collinear_tolerance) & (turn <= sin_collinear)
+        pooled = np.minimum(together @ overlap_c, edge_length)
+        score = pooled * (1.0 - 0.5 * distance / distance_tolerance)
+        best = int(np.argmax(score))
+        if pooled[best] < min_overlap * edge_length:
+            continue
+        members = np.flatnonzero(together[best])
+        lines[i] = _fit_line(p[members], q[members], length[rows[members]], u[best])
+        snapped[i] = True
+        matched[i] = int(near[rows[best]])
+        support[i] = pooled[best] / edge_length
+
+    result = corners.copy()
+    sin_corner = np.sin(np.radians(min_corner_angle))
+    for k in range(count):
+        before, after = (k - 1) % count, k
+        if not (snapped[before] or snapped[after]):
+            continue
+        point = _intersect(lines[before], lines[after], sin_corner)
+        if point is None or np.hypot(*(point - corners[k])) > 4 * distance_tolerance:
+            moved = [_foot(lines[j], corners[k]) for j in (before, after) if snapped[j]]
+            point = np.mean(moved, axis=0)
+        result[k] = point
+    return SketchSnap(result, corners, snapped, matched, support, lines)
+
+
+def _fit_line(p: np.ndarray, q: np.ndarray, weight: np.ndarray, reference: np.ndarray) -> np.ndarray:
+    """Total-least-squares line (x, y, dx, dy) through segments (their endpoints, weighted by length)."""
+    points = np.concatenate([p, q])
+    w = np.concatenate([weight, weight])
+    centre = (w[:, None] * points).sum(axis=0) / w.sum()
+    local = points - centre
+    scatter = (w[:, None, None] * local[:, :, None] * local[:, None, :]).sum(axis=0)
+    _, vectors = np.linalg.eigh(scatter)
+    direction = vectors[:, -1]
+    if direction @ reference < 0:
+        direction = -direction
+    return np.array([centre[0], centre[1], direction[0], direction[1]])
+
+
+def _intersect(first: np.ndarray, second: np.ndarray, sin_min: float) -> np.ndarray | None:
+    """The crossing of two lines (x, y, dx, dy), or None when they are within asin(sin_min) of parallel."""
+    d1, d2 = first[2:], second[2:]
+    cross = d1[0] * d2[1] - d1[1] * d2[0]
+    if abs(cross) < sin_min:
+        return None
+    delta = second[:2] - first[:2]
+    s = (delta[0] * d2[1] - delta[1] * d2[0]) / cross
+    return first[:2] + s * d1
+
+
+def _foot(line: np.ndarray, point: np.ndarray) -> np.ndarray:
+    """The closest point of a line (x, y, dx, dy) to ``point``."""
+    origin, d = line[:2], line[2:]
+    return origin + ((point - origin) @ d) * d

@@ -1,0 +1,226 @@
+"""Polygon suggestions in a neighbouring shot (thesis 6.5.2, figure 6.4).
+
+A polygon sketched (and snapped) in one shot is projected into a neighbouring shot through a
+provisional 3D position, then repositioned on the target photo's LSD segments:
+
+1. each edge gets a normalised colour histogram of two thin bands along it in the source photo,
+   one inside the polygon and one outside (per channel, ``bins`` bins per band, each band's
+   histogram summing to one; luminance only when either photo is grey);
+2. target segments of about the projected edge's direction and length get the same histograms
+   (the inside band on the same side as for the projected edge); their Bhattacharyya distance to
+   the source edge's histogram says how alike they are;
+3. the edge with the best match is the starting point (best edge first): every target segment
+   that matches it well is a hypothesis, placing the projected polygon by the translation that
+   puts the edge on the segment's line with the midpoints aligned across;
+4. the adjacent edges follow: the first of them with a well-matching parallel segment near its
+   placed position fixes the shift along the first edge; the placed polygon is then snapped to the
+   target's segments (:func:`snapwright.photo.sketch.snap_sketch`), and while some but not all
+   edges snap, moved by the mean displacement of its corners and snapped again (twice at most);
+5. every plausible placement (repeated windows give several) is kept, ranked by colour match,
+   share of snapped edges and closeness to the projection; near-duplicates are merged.
+
+The repositioning is a translation in the image plus the final snap: the projection already carries
+the perspective, and what an unknown depth gets wrong between neighbouring shots is mostly a shift.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from snapwright.errors import SnapwrightError
+from snapwright.photo.network import Shot
+from snapwright.photo.sketch import PreparedSegments, check_sketch, prepare_segments, snap_sketch
+
+
+@dataclass(frozen=True)
+class Suggestion:
+    """A placement of the polygon in the target shot: ``corners`` (K, 2) pixels, ``score`` in
+    [0, 1] (higher is better), ``colour`` the mean histogram similarity of its edges, ``snapped``
+    (K,) edges snapped in the target, ``shift`` pixels from the plain projection."""
+
+    corners: np.ndarray
+    score: float
+    colour: float
+    snapped: np.ndarray
+    shift: float
+
+
+def _colour(image: np.ndarray) -> np.ndarray:
+    image = np.asarray(image)
+    if image.ndim == 2:
+        image = image[:, :, None]
+    if image.ndim != 3 or image.shape[2] not in (1, 3, 4) or min(image.shape[:2]) < 2:
+        raise SnapwrightError(f"expected an (H, W) or (H, W, 3|4) image, got shape {image.shape}", "image")
+    return image[:, :, :3] if image.shape[2] == 4 else image
+
+
+def _band_histograms(image: np.ndarray, a: np.ndarray, b: np.ndarray, inside: np.ndarray, band: np.ndarray,
+                     bins: int, grey: bool, samples: int = 24) -> np.ndarray:
+    """(E, 2 * C * bins) histograms of the inside and outside bands along edges a -> b (E, 2) each;
+    ``inside`` (E, 2) unit normals pointing into the polygon, ``band`` (E,) band widths in pixels;
+    ``grey``: one luminance channel (BGR samples are converted), else the image's three."""
+    height, width = image.shape[:2]
+    channels = 1 if grey else image.shape[2]
+    along = np.linspace(0.1, 0.9, samples)
+    depth = np.array([0.35, 0.7, 1.05])                              # fractions of the band width
+    base = a[:, None, :] + (b - a)[:, None, :] * along[None, :, None]          # (E, S, 2)
+    out = np.zeros((len(a), 2, channels, bins))
+    for side, sign in enumerate((1.0, -1.0)):
+        offsets = sign * band[:, None, None] * depth[None, :, None]            # (E, D, 1)
+        points = base[:, :, None, :] + inside[:, None, None, :] * offsets[:, None, :, :]   # (E, S, D, 2)
+        x = np.clip(np.floor(points[..., 0]).astype(np.int64), 0, width - 1)  # network pixels: centre 0.5
+        y = np.clip(np.floor(points[..., 1]).astype(np.int64), 0, height - 1)
+        sampled = image[y, x].reshape(len(a), -1, image.shape[2]).astype(np.float64)
+        if grey and image.shape[2] == 3:
+            sampled = sampled @ np.array([[0.114], [0.587], [0.299]])           # BGR to luminance
+        values = np.clip(sampled, 0, 255).astype(np.int64) * bins // 256     # (E, S*D, C)
+        for c in range(channels):
+            flat = values[:, :, c] + bins * np.arange(len(a))[:, None]
+            out[:, side, c] = np.bincount(flat.ravel(), minlength=bins * len(a)).reshape(len(a), bins)
+    out /= np.maximum(out.sum(axis=3, keepdims=True), 1e-12)
+    return out.reshape(len(a), -1) / (2 * channels)                 # each row sums to one
+
+
+def _similarity(first: np.ndarray, second: np.ndarray) -> np.ndarray:
+    """Bhattacharyya coefficients (1 = equal) between rows of (A, H) and (B, H) histograms."""
+    return np.sqrt(first) @ np.sqrt(second).T
+
+
+def provisional_corners(shot: Shot, polygon: np.ndarray, depth: float) -> np.ndarray:
+    """(K, 3) corners of ``polygon`` at camera depth ``depth`` (a plane facing the shot), for
+    projecting a polygon that has no plane yet (e.g. the median depth of the points it covers)."""
+    corners = check_sketch(polygon, "polygon")
+    if not depth > 0:
+        raise SnapwrightError(f"must be positive, got {depth}", "depth")
+    rays = shot.ray(corners)
+    return shot.center + rays * (depth / (rays @ shot.direction))[:, None]
+
+
+def suggest_polygons(source: Shot, source_image: np.ndarray, polygon: np.ndarray, corners3d: np.ndarray,
+                     target: Shot, target_image: np.ndarray, target_segments: np.ndarray | PreparedSegments, *,
+                     bins: int = 8, min_similarity: float = 0.75, angle_tolerance: float = 12.0,
+                     max_candidates: int = 12, distance_tolerance: float | None = None,
+                     min_snapped: float = 0.5) -> list[Suggestion]:
+    """Placements of ``polygon`` (K, 2 pixels of ``source``; ``corners3d`` (K, 3) its provisional
+    3D corners) in ``target``, best first; an empty list when nothing plausible is found (the user
+    skips the shot). ``min_similarity`` is the smallest Bhattacharyya coefficient of a matching
+    edge; ``distance_tolerance`` (pixels) is the final snap's, by default that of
+    :func:`snap_sketch` for the target image; a placement with fewer than ``min_snapped`` of its
+    edges snapped there is dropped."""
+    polygon = check_sketch(polygon, "polygon")
+    corners3d = np.asarray(corners3d, dtype=np.float64).reshape(-1, 3)
+    if len(corners3d) != len(polygon):
+        raise SnapwrightError(f"{len(corners3d)} 3D corners for {len(polygon)} pixel corners", "corners3d")
+    source_image, target_image = _colour(source_image), _colour(target_image)
+    projected, depth = target.project(corners3d)
+    if np.any(depth <= 0):
+        raise SnapwrightError("the polygon lies behind the target shot", f"shot {target.name}")
+    size = (target_image.shape[1], target_image.shape[0])
+    if projected[:, 0].max() < 0 or projected[:, 0].min() > size[0] or \
+            projected[:, 1].max() < 0 or projected[:, 1].min() > size[1]:
+        return []
+    prepared = prepare_segments(target_segments)
+    count = len(polygon)
+    sign = 1.0 if _area(polygon) > 0 else -1.0          # positive shoelace area: the left normal points inside
+
+    def edges(corners: np.ndarray, orientation: float):
+        a, b = corners, np.roll(corners, -1, axis=0)
+        d = (b - a) / np.linalg.norm(b - a, axis=1, keepdims=True)
+        inside = orientation * np.column_stack([-d[:, 1], d[:, 0]])
+        return a, b, d, inside
+
+    a_s, b_s, _, in_s = edges(polygon, sign)
+    band_s = np.maximum(3.0, 0.06 * np.linalg.norm(b_s - a_s, axis=1))
+    grey = source_image.shape[2] == 1 or target_image.shape[2] == 1
+    source_hist = _band_histograms(source_image, a_s, b_s, in_s, band_s, bins, grey)
+
+    target_sign = 1.0 if _area(projected) > 0 else -1.0
+    a_p, b_p, d_p, in_p = edges(projected, target_sign)
+    length_p = np.linalg.norm(b_p - a_p, axis=1)
+    scale = float(np.max(np.ptp(projected, axis=0)))
+    sin_tol = np.sin(np.radians(angle_tolerance))
+
+    # per edge: target segments of its direction and at least a third of its length, with histograms
+    matches: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+    for i in range(count):
+        parallel = np.abs(prepared.direction @ np.array([-d_p[i, 1], d_p[i, 0]])) <= sin_tol
+        rows = np.flatnonzero(parallel & (prepared.length >= length_p[i] / 3) & (prepared.length <= 2.0 * length_p[i]))
+        if len(rows) == 0:
+            matches.append((rows, np.zeros(0), np.zeros((0, 2))))
+            continue
+        start, end = prepared.start[rows].copy(), prepared.end[rows].copy()
+        flip = prepared.direction[rows] @ d_p[i] < 0
+        start[flip], end[flip] = prepared.end[rows][flip], prepared.start[rows][flip]
+        direction = (end - start) / np.linalg.norm(end - start, axis=1, keepdims=True)
+        inside = target_sign * np.column_stack([-direction[:, 1], direction[:, 0]])
+        band = np.maximum(3.0, 0.06 * length_p[i]) * np.ones(len(rows))
+        hist = _band_histograms(target_image, start, end, inside, band, bins, grey)
+        similarity = _similarity(source_hist[i:i + 1], hist)[0]
+        good = similarity >= min_similarity
+        matches.append((rows[good], similarity[good], 0.5 * (start + end)[good]))
+
+    # best edge first: the one whose best match is most alike
+    best_of = np.array([m[1].max() if len(m[1]) else -1.0 for m in matches])
+    if best_of.max() < 0:
+        return []
+    first = int(np.argmax(best_of))
+    rows, similarity, middles = matches[first]
+    order = np.argsort(-similarity)[:max(4 * max_candidates, 16)]
+    normal_first = np.array([-d_p[first, 1], d_p[first, 0]])
+    mid_first = 0.5 * (a_p[first] + b_p[first])
+    sigma = max(scale, 1.0)
+
+    suggestions: list[Suggestion] = []
+    for k in order:
+        across = (middles[k] - mid_first) @ normal_first
+        along = (middles[k] - mid_first) @ d_p[first]
+        shift = across * normal_first + along * d_p[first]
+        # adjacent edges, step by step: each moved onto its nearest well-matching parallel segment
+        for step in (1, -1):
+            j = (first + step) % count
+            rows_j, sim_j, mids_j = matches[j]
+            if len(rows_j) == 0:
+                continue
+            normal_j = np.array([-d_p[j, 1], d_p[j, 0]])
+            placed_mid = 0.5 * (a_p[j] + b_p[j]) + shift
+            offset = (mids_j - placed_mid) @ normal_j
+            near = np.abs(offset) <= 0.25 * sigma
+            if not near.any():
+                continue
+            pick = np.flatnonzero(near)[np.argmin(np.abs(offset[near]))]
+            slant = float(normal_j @ d_p[first])
+            if abs(slant) > 0.3:               # keep the first edge's line: slide along it only
+                shift = shift + (offset[pick] / slant) * d_p[first]
+                break
+        placed = projected + shift
+        snapped = snap_sketch(placed, prepared, size, distance_tolerance=distance_tolerance)
+        for _ in range(2):                      # an edge left behind: move by what the others moved, again
+            if snapped.snapped.all() or not snapped.snapped.any():
+                break
+            placed = placed + (snapped.corners - placed).mean(axis=0)
+            snapped = snap_sketch(placed, prepared, size, distance_tolerance=distance_tolerance)
+        a_t, b_t, _, in_t = edges(snapped.corners, target_sign)
+        hist_t = _band_histograms(target_image, a_t, b_t, in_t, np.maximum(3.0, 0.06 * length_p), bins, grey)
+        colour = float(np.mean(np.sum(np.sqrt(hist_t * source_hist), axis=1)))
+        moved = float(np.hypot(*(snapped.corners - projected).mean(axis=0)))
+        score = colour * (0.5 + 0.5 * snapped.snapped.mean()) * float(np.exp(-(moved / sigma) ** 2))
+        suggestions.append(Suggestion(snapped.corners, score, colour, snapped.snapped, moved))
+
+    # merge near-duplicates (the same window reached from different segments), best first
+    suggestions.sort(key=lambda s: -s.score)
+    kept: list[Suggestion] = []
+    for candidate in suggestions:
+        if candidate.colour < min_similarity or candidate.snapped.mean() < min_snapped:
+            continue
+        if all(np.max(np.hypot(*(candidate.corners - other.corners).T)) > 0.1 * sigma for other in kept):
+            kept.append(candidate)
+        if len(kept) == max_candidates:
+            break
+    return kept
+
+
+def _area(corners: np.ndarray) -> float:
+    x, y = corners[:, 0], corners[:, 1]
+    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))

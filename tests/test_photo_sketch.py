@@ -1,0 +1,130 @@
+"""LSD segments and edge snapping of sketches (thesis 6.5.2) on synthetic photos of a wall."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+
+from photo_scene import front_shot, perturbed, pinhole, render, window_corners
+from snapwright.errors import SnapwrightError
+from snapwright.photo.lines import detect_line_segments, detect_segments, segment_angles, segment_lengths
+from snapwright.photo.sketch import prepare_segments, snap_sketch
+
+
+@pytest.fixture(scope="module")
+def photo():
+    shot = front_shot()
+    image = render(shot)
+    return shot, image, detect_segments(image)
+
+
+def _square_image() -> np.ndarray:
+    image = np.full((300, 400), 200, np.uint8)
+    image[100:200, 150:300] = 40                     # pixels 100..199: edges at 100 and 200 (network convention)
+    return image
+
+
+def test_segments_lie_on_the_edges_in_network_pixels():
+    lines = detect_segments(_square_image())
+    assert lines.shape[1] == 4 and len(lines) >= 4
+    # every long segment is one of the four edges x = 150, 300 or y = 100, 200 (top-left centre at 0.5)
+    long = lines[segment_lengths(lines) > 50]
+    horizontal = np.abs(np.sin(segment_angles(long))) < 0.02
+    ys = long[horizontal][:, [1, 3]].mean(axis=1)
+    xs = long[~horizontal][:, [0, 2]].mean(axis=1)
+    assert np.all(np.min(np.abs(ys[:, None] - [100.0, 200.0]), axis=1) < 0.75)
+    assert np.all(np.min(np.abs(xs[:, None] - [150.0, 300.0]), axis=1) < 0.75)
+
+
+def test_downscaled_detection_returns_full_resolution_pixels():
+    full = detect_segments(_square_image())
+    half = detect_line_segments(cv2.cvtColor(_square_image(), cv2.COLOR_GRAY2BGR), 0.5)
+    assert len(half.lines) >= 4 and half.widths.shape == (len(half.lines),)
+    for line in half.lines[half.lengths > 50]:
+        # each segment found on the half-size copy lies on a full-size one within a pixel
+        middle = 0.5 * (line[:2] + line[2:])
+        d = full[:, 2:] - full[:, :2]
+        n = np.column_stack([-d[:, 1], d[:, 0]]) / np.linalg.norm(d, axis=1)[:, None]
+        assert np.min(np.abs(np.einsum("ij,ij->i", middle - full[:, :2], n))) < 1.0
+
+
+def test_detection_rejects_bad_images():
+    with pytest.raises(SnapwrightError, match="image"):
+        detect_segments(np.zeros((0, 0), np.uint8))
+    with pytest.raises(SnapwrightError, match="channels"):
+        detect_segments(np.zeros((20, 20, 5), np.uint8))
+    with pytest.raises(SnapwrightError, match="scale"):
+        detect_segments(_square_image(), scale=2.0)
+    assert detect_segments(np.full((50, 50), 128, np.uint8)).shape == (0, 4)
+
+
+def test_sketch_off_by_ten_pixels_snaps_within_two(photo):
+    shot, image, segments = photo
+    truth, _ = shot.project(window_corners(0))
+    prepared = prepare_segments(segments)
+    worst = 0.0
+    for seed in range(25):
+        sketch = perturbed(truth, 10.0, seed)
+        result = snap_sketch(sketch, prepared, image.shape[::-1])
+        assert result.snapped.all()
+        worst = max(worst, float(np.hypot(*(result.corners - truth).T).max()))
+    assert worst < 2.0, worst
+    # the sketch's start was really off: the worst corner of the last one by several pixels
+    assert np.hypot(*(sketch - truth).T).max() > 5.0
+
+
+def test_unmatched_edge_keeps_its_line_and_corners_slide_along_it(photo):
+    shot, image, segments = photo
+    truth, _ = shot.project(window_corners(0))
+    sketch = truth.copy()
+    sketch[2:4, 1] -= 60.0                      # the top edge drawn 60 px above the window: no edge there
+    result = snap_sketch(sketch, segments, image.shape[::-1])
+    assert result.snapped.tolist() == [True, True, False, True]
+    assert result.segment[2] == -1 and result.segment[0] >= 0
+    top = result.lines[2]
+    assert np.allclose(top[:2], sketch[2]) and np.isclose(abs(top[2]), 1.0, atol=1e-9)   # the sketched line
+    # the top corners sit on the sketched top line and on the snapped side edges
+    assert np.allclose(result.corners[2:4, 1], sketch[2:4, 1], atol=1e-6)
+    assert np.abs(result.corners[2, 0] - truth[2, 0]) < 3.0 and np.abs(result.corners[3, 0] - truth[3, 0]) < 3.0
+    assert np.hypot(*(result.corners[:2] - truth[:2]).T).max() < 2.0
+
+
+def test_tolerances_decide_what_snaps(photo):
+    shot, image, segments = photo
+    truth, _ = shot.project(window_corners(0))
+    sketch = truth + [0.0, 12.0]                # every edge 12 px low
+    assert not snap_sketch(sketch, segments, distance_tolerance=5.0).snapped[[0, 2]].any()
+    assert snap_sketch(sketch, segments, distance_tolerance=20.0).snapped[[0, 2]].all()
+    centre = truth.mean(axis=0)
+    turned = centre + (truth - centre) @ np.array([[np.cos(0.35), -np.sin(0.35)], [np.sin(0.35), np.cos(0.35)]])
+    assert not snap_sketch(turned, segments, image.shape[::-1], angle_tolerance=10.0).snapped.any()   # 20 degrees off
+    # nothing to snap to: the sketch comes back unchanged
+    empty = snap_sketch(truth + 3.0, np.zeros((0, 4)), image.shape[::-1])
+    assert not empty.snapped.any() and np.allclose(empty.corners, truth + 3.0)
+
+
+def test_bad_sketches_are_refused(photo):
+    _, image, segments = photo
+    size = image.shape[::-1]
+    with pytest.raises(SnapwrightError, match="empty"):
+        snap_sketch(np.zeros((0, 2)), segments, size)
+    with pytest.raises(SnapwrightError, match="at least 3"):
+        snap_sketch([[10, 10], [50, 50]], segments, size)
+    with pytest.raises(SnapwrightError, match="no area"):
+        snap_sketch([[10, 10], [20, 20], [30, 30]], segments, size)
+    with pytest.raises(SnapwrightError, match="NaN"):
+        snap_sketch([[10, 10], [20, np.nan], [30, 10]], segments, size)
+    with pytest.raises(SnapwrightError, match="image size"):
+        snap_sketch([[10, 10], [60, 10], [30, 40]], segments)
+    with pytest.raises(SnapwrightError, match="segments"):
+        snap_sketch([[10, 10], [60, 10], [30, 40]], np.zeros((5, 3)), size)
+
+
+def test_closing_corner_and_extra_columns_are_accepted(photo):
+    shot, image, segments = photo
+    truth, _ = shot.project(window_corners(0))
+    sketch = np.vstack([perturbed(truth, 6.0, 3), perturbed(truth, 6.0, 3)[:1]])
+    with_width = np.column_stack([segments, np.ones(len(segments))])          # the store's (L, 5) rows
+    result = snap_sketch(sketch, with_width, (pinhole().width, pinhole().height))
+    assert len(result.corners) == 4 and np.hypot(*(result.corners - truth).T).max() < 2.0
