@@ -64,6 +64,7 @@ bench: $(STAMP) $(WEB_DIST) $(CHROMIUM)
 	$(PY) bench/bench_edit_api.py
 	$(PY) bench/bench_editor.py
 	cd web && npm run bench:temporal -- --json ../bench/out/temporal.json
+	cd web && npm run bench:adaptive -- --json ../bench/out/adaptive.json
 
 # accuracy against ground truth (minutes, not part of `make bench`'s speed figures)
 accept: $(STAMP)

@@ -9,6 +9,7 @@ import { Viewport } from "./scene";
 import { SelectionTool } from "./selection";
 import { Timeline } from "./timeline";
 import { Store } from "./store";
+import { mountSunStudy } from "./sunstudy";
 import { installTestHook } from "./testhook";
 import { Tools } from "./tools";
 import { bindKeys, Editor, mountStatusBar, mountToolbar } from "./ui";
@@ -33,6 +34,7 @@ async function start(): Promise<Editor> {
     side.appendChild(Object.assign(document.createElement("section"), { id: "timeline" }));
   timelineSection.setAttribute("aria-label", "Timeline");
   const timeline = new Timeline(api, timelineSection);
+  mountSunStudy(viewport, side);
 
   /** Show the server's current project: its cloud's frame, its model, its cloud. */
   const load = async () => {

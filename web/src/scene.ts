@@ -23,6 +23,8 @@ export class Viewport {
   readonly cloud = new CloudLayer();
   /** Overlays (plane-view handles, sketch previews) drawn on top of the model. */
   readonly overlay = new THREE.Group();
+  /** Called before each frame is drawn, told whether the camera is moving (the sun study's shadows). */
+  beforeRender: ((moving: boolean) => void) | null = null;
   private renderQueued = false;
   private renderWaiters: (() => void)[] = [];
   private framed = false;
@@ -139,6 +141,7 @@ export class Viewport {
     this.renderQueued = true;
     requestAnimationFrame(() => {
       this.renderQueued = false;
+      this.beforeRender?.(this.cloud.state().moving);
       this.renderer.render(this.scene, this.camera);
       if (this.cloud.state().moving) {
         window.clearTimeout(this.settleTimer);
