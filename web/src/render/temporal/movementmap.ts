@@ -2,10 +2,13 @@
 // it as a second render target, the 8-bit movement map. Moving objects are drawn first into both; then the
 // movement map is released as a draw buffer and the static objects follow, so a static object in front
 // of a moving one (seen from the light) cannot hide it from the map (Fig. 4.6). The map's mipmaps let one
-// lookup answer "is anything moving within the blocker-search radius?" (Eq. 4.3, Fig. 4.7).
+// bilinear lookup, refined by a few texel fetches where it finds movement, answer "is anything moving
+// within the blocker-search radius?" (Eq. 4.3, Fig. 4.7).
+// When nothing is on the moving layer, or the light moved (every value is recomputed anyway), the map is
+// not needed: PCSS's own depth pass runs instead, and no mipmaps are built.
 import {
-  GLSL3, LinearFilter, LinearMipmapNearestFilter, RawShaderMaterial, RedFormat, Scene, Texture, UnsignedByteType,
-  WebGLRenderTarget, WebGLRenderer, DoubleSide,
+  GLSL3, LinearFilter, LinearMipmapNearestFilter, Object3D, RawShaderMaterial, RedFormat, Scene, Texture,
+  UnsignedByteType, WebGLRenderTarget, WebGLRenderer, DoubleSide,
 } from "three";
 import {
   FAR_DEPTH, MOVING_LAYER, PCSS_DEPTH_VERTEX, PcssShadow, clearAttachments, createDepthTarget, renderWithMaterial,
@@ -24,6 +27,13 @@ void main() {
 
 /** The paper's order, or the one of Fig. 4.6 that it fixes (static first, all depth-tested into both). */
 export type MovementOrder = "moving-first" | "static-first";
+
+/** Whether any visible object of `scene` is on the moving layer. */
+function hasMovers(scene: Scene): boolean {
+  let found = false;
+  scene.traverseVisible((o: Object3D) => { found ||= o.layers.isEnabled(MOVING_LAYER); });
+  return found;
+}
 
 export class MovementShadowPass {
   readonly target: WebGLRenderTarget;
@@ -48,14 +58,19 @@ export class MovementShadowPass {
   get maxLevel(): number { return Math.log2(this.target.width); }
 
   /**
-   * Render the depth and movement maps from `pcss`'s light camera and point its uniforms at the depth map.
-   * `lightMoved`: every shadow may have changed, so the whole movement map is set.
+   * Render the depth map from `pcss`'s light camera (and point its uniforms at it), with the movement map
+   * unless `lightMoved`. Returns whether the movement map was built (something is on the moving layer);
+   * if not, the depth map is PCSS's own, rendered as the baseline renders it.
    */
-  render(renderer: WebGLRenderer, scene: Scene, pcss: PcssShadow, lightMoved: boolean): void {
+  render(renderer: WebGLRenderer, scene: Scene, pcss: PcssShadow, lightMoved: boolean): boolean {
+    if (lightMoved || !hasMovers(scene)) {
+      pcss.render(renderer, scene);
+      return false;
+    }
     pcss.update();
     const gl = renderer.getContext() as WebGL2RenderingContext;
     renderer.setRenderTarget(this.target);
-    clearAttachments(renderer, [FAR_DEPTH, lightMoved ? 1 : 0]);
+    clearAttachments(renderer, [FAR_DEPTH, 0]);
     const phases = this.order === "moving-first"
       ? [{ layer: MOVING_LAYER, moving: 1, release: false }, { layer: 0, moving: 0, release: true }]
       : [{ layer: 0, moving: 0, release: false }, { layer: MOVING_LAYER, moving: 1, release: false }];
@@ -74,6 +89,7 @@ export class MovementShadowPass {
     });
     camera.layers.mask = mask;
     pcss.uniforms.pcssDepthMap.value = this.depthMap;
+    return true;
   }
 
   dispose(): void {

@@ -1,7 +1,7 @@
 // Reverse reprojection into last frame's history buffer (thesis 4.3.1, 4.3.3), as GLSL. A tap is valid
 // when the history holds a static value (positive depth) whose depth matches, within a relative
-// tolerance, the depth this surface point had in last frame's view; every tap a filter reads must be
-// valid, so values never leak across depth steps. Beyond the paper, taps whose values span more than
+// tolerance, the depth this surface point had in last frame's view; only valid taps are resampled, so
+// values never leak across depth steps. Beyond the paper, taps whose values span more than
 // `sharpEdge` are not resampled either: at a hard edge (a contact shadow, a dark wall's foot on lit
 // ground, which has no depth step) each resampling would blur a little more, frame after frame (the
 // oversmoothing of 4.3.3, Fig. 4.9); recomputing those few pixels keeps the error bounded.
@@ -24,17 +24,27 @@ bool historyTap(ivec2 texel, float expectedDepth, out float value) {
   return h.g > 0.0 && abs(h.g - expectedDepth) <= depthTolerance * expectedDepth;
 }
 
+// Taps of another surface (depth test failed) or of moving values are left out and the weights of the
+// rest renormalized, so a pixel beside a depth step is reused from its own surface; it is recomputed only
+// when less than half the weight remains.
 bool historyBilinear(vec2 pixel, float depth, out float value) {
   vec2 f = pixel - 0.5;
   ivec2 base = ivec2(floor(f));
   vec2 t = f - floor(f);
-  float v00, v10, v01, v11;
-  if (!historyTap(base, depth, v00) || !historyTap(base + ivec2(1, 0), depth, v10) ||
-      !historyTap(base + ivec2(0, 1), depth, v01) || !historyTap(base + ivec2(1, 1), depth, v11)) {
-    return false;
+  vec4 weights = vec4((1.0 - t.x) * (1.0 - t.y), t.x * (1.0 - t.y), (1.0 - t.x) * t.y, t.x * t.y);
+  float sum = 0.0, total = 0.0, lo = 1.0, hi = 0.0;
+  for (int k = 0; k < 4; k++) {
+    float v;
+    if (historyTap(base + ivec2(k & 1, k >> 1), depth, v)) {
+      sum += weights[k] * v;
+      total += weights[k];
+      lo = min(lo, v);
+      hi = max(hi, v);
+    }
   }
-  value = mix(mix(v00, v10, t.x), mix(v01, v11, t.x), t.y);
-  return max(max(v00, v10), max(v01, v11)) - min(min(v00, v10), min(v01, v11)) <= sharpEdge;
+  if (total < 0.5) return false;
+  value = sum / total;
+  return hi - lo <= sharpEdge;
 }
 
 // Catmull-Rom weights: interpolating (passes through the texels), so values keep their energy frame after frame

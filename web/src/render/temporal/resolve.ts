@@ -1,10 +1,10 @@
-// The temporal shadow pass, once per pixel (thesis 4.3): one movement-map lookup decides whether moving
+// The temporal shadow pass, once per pixel (thesis 4.3): a movement-map lookup decides whether moving
 // objects can reach the pixel's blocker-search region (Eq. 4.2, 4.3); if not, and last frame's value
-// reprojects validly, it is reused; otherwise PCSS runs. The branch is what saves the work: under
-// SwiftShader a 2x2 quad whose pixels all reuse skips PCSS's 128 lookups (measured: a depth-masked second
-// pass instead saved nothing there, see docs/shadows/temporal.md). Tiled refresh on a global clock
-// re-evaluates a few screen tiles per frame and blends them into the reused values (amortized), so the
-// blur of repeated bilinear resampling cannot build up (4.3.3).
+// reprojects validly, it is reused; otherwise PCSS runs (every value, when the light moved). The branch is
+// what saves the work: under SwiftShader a 2x2 quad whose pixels all reuse skips PCSS's 128 lookups
+// (measured: a depth-masked second pass instead saved nothing there, see docs/shadows/temporal.md).
+// Tiled refresh on a global clock re-evaluates a few screen tiles per frame and blends them into the
+// reused values (amortized), so the blur of repeated bilinear resampling cannot build up (4.3.3).
 import { RawShaderMaterial, Texture, Matrix4 } from "three";
 import { PcssShadow } from "../pcss";
 import { STATUS } from "./history";
@@ -36,19 +36,48 @@ ${REPROJECT_GLSL}
 uniform sampler2D gPosition;
 uniform sampler2D gNormal;
 uniform sampler2D movementMap;
-uniform float movementMaxLevel;
+uniform int movementMaxLevel;
+uniform bool anyMoving;             // false: the movement map is empty (nothing on the moving layer)
 uniform int clock;
 uniform float refreshBlend;
 layout(location = 0) out vec2 history;
 layout(location = 1) out float status;
 
+// Whether a set texel of the movement map at a level touches the disk of a radius (texels of level 0)
+// around a centre: the texels under the disk's bounding square are fetched, those the disk misses skipped.
+bool touchesMovement(int level, vec2 centre, float radius) {
+  float texel = exp2(float(level));
+  ivec2 last = textureSize(movementMap, level) - 1;
+  ivec2 lo = clamp(ivec2(floor((centre - radius) / texel)), ivec2(0), last);
+  ivec2 hi = clamp(ivec2(floor((centre + radius) / texel)), ivec2(0), last);
+  for (int y = lo.y; y <= hi.y; y++) {
+    for (int x = lo.x; x <= hi.x; x++) {
+      vec2 corner = vec2(x, y) * texel;
+      if (distance(clamp(centre, corner, corner + texel), centre) <= radius &&
+          texelFetch(movementMap, ivec2(x, y), level).r > 0.0) return true;
+    }
+  }
+  return false;
+}
+
+// Eq. 4.3's level has texels at least as wide as the search window (diameter 2r): a bilinear lookup there
+// is conservative but reads up to 4x the window. It only rejects (one tap, most pixels); where it finds
+// movement, the texels the window touches one and two levels finer (at most 3x3 and 5x5) decide. Each test
+// alone covers every texel the window reaches, so their conjunction is conservative too.
 bool movingNearby(vec3 lc) {
+  float mapSize = 1.0 / pcssTexel;
 #if HARD_SHADOW_LOOKUP
-  float level = 0.0;
+  float radius = 0.0;
 #else
-  float level = clamp(ceil(log2(2.0 * pcssSearchRadius(lc.z) / pcssTexel)), 0.0, movementMaxLevel);  // Eq. 4.3
+  float radius = pcssSearchRadius(lc.z) * mapSize;   // texels of level 0
 #endif
-  return textureLod(movementMap, clamp(lc.xy, 0.0, 1.0), level).r > 0.0;
+  vec2 centre = clamp(lc.xy, 0.0, 1.0) * mapSize;
+  int top = radius < 0.5 ? 0 : clamp(int(ceil(log2(2.0 * radius))), 0, movementMaxLevel);   // Eq. 4.3
+  if (textureLod(movementMap, centre / mapSize, float(top)).r == 0.0) return false;
+  for (int level = max(top - 1, 0); level >= max(top - 2, 0); level--) {
+    if (!touchesMovement(level, centre, radius)) return false;
+  }
+  return true;
 }
 
 // global clock: tile t is due when its slot comes round; neighbouring tiles get different slots
@@ -65,14 +94,19 @@ void main() {
   ivec2 pixel = ivec2(gl_FragCoord.xy);
   vec4 surface = texelFetch(gPosition, pixel, 0);
   if (surface.w <= 0.0) { history = vec2(1.0, 0.0); status = ${STATUS.reused.toFixed(1)}; return; }
-  vec3 lc = pcssLightCoords(surface.xyz);
-  bool moving = movingNearby(lc);
+#if LIGHT_MOVED
+  // nothing can be reused: plain PCSS, marked so that nothing is reused next frame either
+  history = vec2(pcssShadow(surface.xyz, texelFetch(gNormal, pixel, 0).xyz), -surface.w);
+  status = ${STATUS.recomputed.toFixed(1)};
+#else
+  // the reuse path touches only the G-buffer's position, the history and, if something moves, the movement map
+  bool moving = anyMoving && movingNearby(pcssLightCoords(surface.xyz));
   float value = 1.0;
   bool reused = !moving && reproject(surface.xyz, value);
   bool refresh = reused && refreshDue(pixel);
   status = ${STATUS.reused.toFixed(1)};
   if (!reused || refresh) {
-    float fresh = pcssShadowAt(lc, pcssDepthGradient(lc, texelFetch(gNormal, pixel, 0).xyz));
+    float fresh = pcssShadow(surface.xyz, texelFetch(gNormal, pixel, 0).xyz);
     value = refresh ? mix(value, fresh, refreshBlend) : fresh;
     status = refresh ? ${STATUS.refreshed.toFixed(1)} : ${STATUS.recomputed.toFixed(1)};
   }
@@ -80,16 +114,22 @@ void main() {
   moving = false;
 #endif
   history = vec2(value, moving ? -surface.w : surface.w);
+#endif
 }`;
 
+/**
+ * The resolve pass; with `lightMoved`, its variant for frames whose light moved (plain PCSS, no history or
+ * movement-map reads: the paper's "set the whole movement map", without paying for the lookups).
+ */
 export function temporalResolveMaterial(pcss: PcssShadow, reconstruction: Reconstruction, refresh: RefreshOptions | null,
-  ablation: Ablation): RawShaderMaterial {
+  ablation: Ablation, lightMoved = false): RawShaderMaterial {
   const uniforms = {
     ...pcss.uniforms,
     gPosition: { value: null as Texture | null },
     gNormal: { value: null as Texture | null },
     movementMap: { value: null as Texture | null },
     movementMaxLevel: { value: 0 },
+    anyMoving: { value: true },
     historyMap: { value: null as Texture | null },
     previousViewProjection: { value: new Matrix4() },
     cameraMoved: { value: false },
@@ -105,5 +145,6 @@ export function temporalResolveMaterial(pcss: PcssShadow, reconstruction: Recons
     REFRESH_PERIOD: refresh?.period ?? 1,
     HARD_SHADOW_LOOKUP: Number(ablation.hardShadowLookup ?? false),
     UNMARKED: Number(ablation.unmarked ?? false),
+    LIGHT_MOVED: Number(lightMoved),
   });
 }

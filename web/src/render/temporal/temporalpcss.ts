@@ -26,7 +26,7 @@ export interface TemporalPcssOptions extends PcssOptions {
   ablation?: Ablation;
 }
 
-export const DEFAULT_REFRESH: RefreshOptions = { tile: 16, period: 16, blend: 0.5 };
+export const DEFAULT_REFRESH: RefreshOptions = { tile: 16, period: 32, blend: 0.5 };
 
 /** Put `object` and its descendants on the moving layer (and only there), or back on layer 0. */
 export function setMoving(object: Object3D, moving: boolean): void {
@@ -40,6 +40,8 @@ export class TemporalPcss implements ShadowRenderer {
   private readonly history: HistoryBuffers;
   private readonly fullscreen = new FullscreenPass();
   private readonly material;
+  /** the same pass for frames whose light moved, sharing the uniforms */
+  private readonly lightMovedMaterial;
   private readonly viewProjection = new Matrix4();
   private readonly lightViewProjection = new Matrix4();
   private readonly previousLightViewProjection = new Matrix4();
@@ -52,8 +54,10 @@ export class TemporalPcss implements ShadowRenderer {
     this.movement = new MovementShadowPass(this.pcss.mapSize, movementOrder);
     this.history = new HistoryBuffers(width, height);
     const refresh = errorControl === "tiled-refresh" ? { ...DEFAULT_REFRESH, ...options.refresh } : null;
-    this.material = temporalResolveMaterial(this.pcss, errorControl === "catmull-rom" ? "catmull-rom" : "bilinear",
-      refresh, ablation);
+    const reconstruction = errorControl === "catmull-rom" ? "catmull-rom" : "bilinear";
+    this.material = temporalResolveMaterial(this.pcss, reconstruction, refresh, ablation);
+    this.lightMovedMaterial = temporalResolveMaterial(this.pcss, reconstruction, refresh, ablation, true);
+    this.lightMovedMaterial.uniforms = this.material.uniforms;
     const u = this.material.uniforms;
     u.gPosition.value = this.gbuffer.position;
     u.gNormal.value = this.gbuffer.normal;
@@ -73,7 +77,7 @@ export class TemporalPcss implements ShadowRenderer {
     this.lightViewProjection.multiplyMatrices(pcss.camera.projectionMatrix, pcss.camera.matrixWorldInverse);
     const lightMoved = this.frames > 0 && !this.lightViewProjection.equals(this.previousLightViewProjection);
     this.previousLightViewProjection.copy(this.lightViewProjection);
-    this.movement.render(renderer, scene, pcss, lightMoved);
+    u.anyMoving.value = this.movement.render(renderer, scene, pcss, lightMoved);
     this.gbuffer.render(renderer, scene, camera);   // updates camera.matrixWorldInverse
 
     // last frame's view-projection is still in the uniform
@@ -81,7 +85,7 @@ export class TemporalPcss implements ShadowRenderer {
     u.cameraMoved.value = !this.viewProjection.equals(u.previousViewProjection.value);
     u.historyMap.value = this.history.previous;
     u.clock.value = this.frames;
-    this.fullscreen.render(renderer, material, this.history.current);
+    this.fullscreen.render(renderer, lightMoved ? this.lightMovedMaterial : material, this.history.current);
 
     u.previousViewProjection.value.copy(this.viewProjection);
     this.history.swap();
@@ -94,6 +98,6 @@ export class TemporalPcss implements ShadowRenderer {
   }
 
   dispose(): void {
-    [this.pcss, this.gbuffer, this.movement, this.history, this.fullscreen, this.material].forEach((d) => d.dispose());
+    [this.pcss, this.gbuffer, this.movement, this.history, this.fullscreen, this.material, this.lightMovedMaterial].forEach((d) => d.dispose());
   }
 }
