@@ -13,15 +13,8 @@ from snapwright.io import PointCloud, read_cloud, voxel_thin, write_cloud
 from snapwright.io.e57 import write_e57_cloud
 from snapwright.io.las import read_las_cloud
 from snapwright.io.ply import write_ply_cloud
+from shared_data import shared_data
 
-def _shared_data() -> Path:
-    """The team's real data: $SNAPWRIGHT_SHARED_DATA, else ../shared/data beside the checkout."""
-    candidates = [os.environ.get("SNAPWRIGHT_SHARED_DATA", ""),
-                  Path(__file__).resolve().parents[2] / "shared" / "data", "/work/shared/data"]
-    return next((Path(c) for c in candidates if c and Path(c).is_dir()), Path("/nonexistent"))
-
-
-CITY3D = _shared_data() / "city3d"
 
 
 def assert_same(a: PointCloud, b: PointCloud, tolerance: float, normals=True, attributes=("label", "weight")):
@@ -128,9 +121,9 @@ def test_streamed_voxel_thinning_equals_thinning_in_memory(tmp_path, cloud):
     assert len(occupied) == len(streamed)  # one point per voxel
 
 
-@pytest.mark.skipif(not CITY3D.exists(), reason="the shared real data set is not mounted on this machine")
 def test_every_city3d_file_reads_with_normals_and_colours():
-    files = sorted(CITY3D.glob("*.ply"))
+    city3d = shared_data("city3d")
+    files = sorted(city3d.glob("*.ply"))
     assert len(files) == 41
     for path in files:
         result = read_cloud(path)
@@ -138,4 +131,4 @@ def test_every_city3d_file_reads_with_normals_and_colours():
         assert result.normals is not None and result.colors is not None, path
         lengths = np.linalg.norm(result.normals, axis=1)
         assert np.allclose(lengths, 1, atol=1e-3), path
-    assert len(read_cloud(CITY3D / "block_001.ply")) == 57_379
+    assert len(read_cloud(city3d / "block_001.ply")) == 57_379

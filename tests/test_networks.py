@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from shared_data import shared_data
 from snapwright.cli import main
 from snapwright.errors import SnapwrightError
 from snapwright.io.networks import (read_bundler, read_colmap, read_colmap_binary, read_colmap_text, read_metashape,
@@ -19,7 +20,7 @@ from snapwright.io.networks import (read_bundler, read_colmap, read_colmap_binar
 from snapwright.photo.network import Camera, Network, Shot
 from snapwright.photo.report import network_report
 
-DATA = Path(__file__).resolve().parents[2] / "shared" / "data"
+DATA = shared_data()
 REAL = ["sceaux_castle", "opensfm_lund", "strecha_castle_p19", "strecha_herzjesu_p25"]
 
 
@@ -306,8 +307,6 @@ def test_strecha_camera_hand_written(tmp_path):
 
 @pytest.mark.parametrize("name", ["strecha_castle_p19", "strecha_herzjesu_p25"])
 def test_strecha_ground_truth_matches_sparse_model(name):
-    if not (DATA / name).is_dir():
-        pytest.skip(f"{DATA / name} is not here")
     truth = read_strecha_cameras(DATA / name / "gt_cameras_fullres", downscale=2, images=DATA / name / "images")
     model = read_colmap(DATA / name)
     by_name = {shot.name: shot for shot in truth.shots.values()}
@@ -323,8 +322,6 @@ def test_strecha_ground_truth_matches_sparse_model(name):
 @pytest.mark.parametrize("name", REAL)
 def test_real_networks_match_source(name, capsys):
     folder = DATA / name
-    if not folder.is_dir():
-        pytest.skip(f"{folder} is not here")
     source = (folder / "SOURCE.md").read_text()
     expected = float(re.search(r"Mean reprojection error: \*\*([\d.]+) px\*\*", source).group(1))
     points = int(re.search(r"3D points: \*\*([\d ]+)\*\*", source).group(1).replace(" ", ""))
@@ -337,8 +334,6 @@ def test_real_networks_match_source(name, capsys):
 
 
 def test_real_network_read_as_binary(tmp_path):
-    if not (DATA / "opensfm_lund").is_dir():
-        pytest.skip("no opensfm_lund")
     text = read_colmap(DATA / "opensfm_lund")
     write_colmap_binary(text, tmp_path / "sparse" / "0")
     binary = read_network(tmp_path, images=DATA / "opensfm_lund" / "images")
@@ -526,8 +521,6 @@ def test_lsd_segments_of_a_drawn_rectangle(tmp_path):
 def test_lsd_on_a_real_photo_crop():
     from snapwright.photo.lines import shot_segments
 
-    if not (DATA / "sceaux_castle").is_dir():
-        pytest.skip("no sceaux_castle")
     shot = read_colmap(DATA / "sceaux_castle").shots[1]
     segments = shot_segments(shot, crop=(1100, 700, 1612, 1212))
     assert len(segments) > 100

@@ -237,7 +237,7 @@ def test_single_shot_on_a_synthetic_network_and_its_reconstruction():
     """The photographer's network of a gable house (synth.photos) and the segments `reconstruct`
     finds in its sparse cloud: a brick facade gets its own plane; the plaster gable end, where the
     cloud has no points, gets none (red) although the back wall's points project inside it."""
-    photos = pytest.importorskip("snapwright.synth.photos")
+    from snapwright.synth import photos
     from snapwright.geometry import newell_normal
     from snapwright.io.pointcloud import PointCloud
     from snapwright.recon import reconstruct

@@ -19,7 +19,7 @@ from snapwright.recon.planes import lmeds_plane
 from snapwright.recon.ransac import RansacSettings, segment_planes
 from snapwright.recon.straighten import StraightenSettings, straighten_ring
 from snapwright.synth import ScanSettings, make_building, simulate_scan
-from test_io_clouds import CITY3D
+from shared_data import shared_data
 
 
 def _noisy_outline(corners: np.ndarray, step: float, noise: float, rng) -> np.ndarray:
@@ -123,9 +123,8 @@ def test_bad_parameters_are_refused_by_name(cloud):
         reconstruct(PointCloud(np.zeros((2, 3))))
 
 
-@pytest.mark.skipif(not CITY3D.exists(), reason="the shared real data set is not mounted on this machine")
 def test_every_city3d_building_gives_roof_polygons():
-    for path in sorted(CITY3D.glob("*.ply")):
+    for path in sorted(shared_data("city3d").glob("*.ply")):
         result = reconstruct(read_cloud(path))
         for polygons in (result.soup, result.polygons):     # phase 1's, and after snapping
             roofs = [p for p in polygons if p.plane.normal[2] > 0.3]
@@ -162,12 +161,11 @@ def test_degenerate_clouds_give_no_polygons_and_no_crash(points):
     assert result.report()["points"] == len(points)
 
 
-@pytest.mark.skipif(not CITY3D.exists(), reason="the shared real data set is not mounted on this machine")
 def test_city3d_simple_houses_come_out_closed():
     # airborne scans: roofs only, walls are extruded; a regression bound on real data
     # (BENCHMARKS.md lists every file; the rest still leave gaps between roof parts)
     closed = 0
-    for path in sorted(CITY3D.glob("building_*.ply")):
+    for path in sorted(shared_data("city3d").glob("building_*.ply")):
         result = reconstruct(read_cloud(path))
         closed += bool(result.snapping and result.snapping["watertight"])
     assert closed >= 15

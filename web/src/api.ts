@@ -100,6 +100,55 @@ export interface Projects {
   projects: string[];
 }
 
+/** A photo of the project's network (undistorted pinhole pixels throughout). */
+export interface Shot {
+  id: number;
+  name: string;
+  width: number;
+  height: number;
+  center: Vec3;
+  direction: Vec3;
+  neighbours: number[];
+  image: boolean;
+}
+
+/** A three.js camera matching a shot: matrices row-major, world coordinates. */
+export interface ShotCamera {
+  id: number;
+  position: Vec3;
+  matrix_world: number[][];
+  projection: number[][];
+  width: number;
+  height: number;
+  fov: number;
+  aspect: number;
+}
+
+export interface SnapResult {
+  corners: Vec2[];
+  sketch: Vec2[];
+  snapped: boolean[];
+  support: number[];
+}
+
+export type GuidanceColour = "red" | "yellow" | "green";
+
+/** A planar segment proposed for a sketch on a photo; `plane` is the model's plane of it, if any. */
+export interface PlaneCandidate {
+  segment: number;
+  plane: number | null;
+  h: number;
+  m: number;
+  n: number;
+  r: number;
+}
+
+export interface PlaneCandidates {
+  candidates: PlaneCandidate[];
+  threshold: number;
+  guidance: { colour: GuidanceColour; reason: string };
+}
+
 export type Operation = { op: string } & Record<string, unknown>;
 
 export const EXPORT_FORMATS = ["obj", "ply", "glb", "gltf", "json", "ifc", "dxf"] as const;
@@ -126,6 +175,16 @@ export class Api {
   settings(): Promise<Settings> { return this.json("GET", "/api/settings"); }
   setSettings(settings: Settings): Promise<Settings> { return this.json("POST", "/api/settings", settings); }
   cloud(): Promise<CloudInfo> { return this.json("GET", "/api/cloud"); }
+
+  shots(): Promise<{ shots: Shot[] }> { return this.json("GET", "/api/shots"); }
+  shotCamera(id: number, near: number, far: number): Promise<ShotCamera> {
+    return this.json("GET", `/api/shots/${id}/camera?near=${near}&far=${far}`);
+  }
+  shotImageUrl(id: number, maxSide: number): string { return `${this.base}/api/shots/${id}/image?max_side=${maxSide}`; }
+  snapOnShot(id: number, points: Vec2[]): Promise<SnapResult> { return this.json("POST", `/api/shots/${id}/snap`, { points }); }
+  planesOnShot(id: number, points: Vec2[]): Promise<PlaneCandidates> {
+    return this.json("POST", `/api/shots/${id}/planes`, { points });
+  }
 
   log(after = 0): Promise<LogEntry[]> { return this.json("GET", `/api/log?after=${after}`); }
   projects(): Promise<Projects> { return this.json("GET", "/api/projects"); }

@@ -4,9 +4,12 @@ import { Help } from "./help";
 import { OpenCloudDialog } from "./jobs";
 import { PointerRouter } from "./input";
 import { mountPanels } from "./panels";
+import { PhotoSketch } from "./photosketch";
 import { PlaneView } from "./planeview";
 import { Viewport } from "./scene";
 import { SelectionTool } from "./selection";
+import { mountShots } from "./shots";
+import { ShotView } from "./shotview";
 import { Timeline } from "./timeline";
 import { Store } from "./store";
 import { mountSunStudy } from "./sunstudy";
@@ -21,10 +24,13 @@ async function start(): Promise<Editor> {
   const viewport = new Viewport(container);
   const tools = new Tools(viewport, store);
   const planeView = new PlaneView(viewport, store, () => tools.tool === "select");
+  const shotView = new ShotView(viewport, api);
+  const photoSketch = new PhotoSketch(shotView, store);
   const selection = new SelectionTool(viewport, store, () => tools.tool === "select", () => planeView.plane?.id ?? null);
 
   // order matters: a handle drag beats a tool click, which beats selecting
   const router = new PointerRouter(container);
+  router.add(photoSketch);
   router.add(planeView);
   router.add(tools);
   router.add(selection);
@@ -57,7 +63,7 @@ async function start(): Promise<Editor> {
   };
   const openCloud = new OpenCloudDialog(api, store, openProject);
 
-  const editor: Editor = { store, viewport, planeView, tools, help: new Help(container), openCloud, timeline };
+  const editor: Editor = { store, viewport, planeView, tools, help: new Help(container), openCloud, timeline, shotView, photoSketch };
   mountToolbar(editor);
   mountStatusBar(store, planeView);
   mountPanels(editor);
@@ -66,6 +72,7 @@ async function start(): Promise<Editor> {
   store.onModel(() => void timeline.refresh());
 
   await load();
+  await mountShots(editor, side);
   container.append(Object.assign(document.createElement("div"), { className: "badge", textContent: "? for help" }));
   return editor;
 }

@@ -1,8 +1,9 @@
 // window.__snapwright: what end-to-end tests need to wait for renders and read state.
 import type * as THREE from "three";
-import type { Model, Polygon, Vec3 } from "./api";
+import type { Model, Polygon, Vec2, Vec3 } from "./api";
 import type { CloudState } from "./cloud";
 import type { JobView } from "./jobs";
+import type { PhotoSketchState } from "./photosketch";
 import { SEGMENT_MARGIN } from "./selection";
 import type { Editor } from "./ui";
 
@@ -31,6 +32,12 @@ export interface TestHook {
   segmentAt(x: number, y: number): number | undefined;
   /** The "Open cloud…" dialog's latest job: id, state ("opened" once its project is shown), fraction. */
   job(): JobView | null;
+  /** The shot the view is at (null: the free 3D view). */
+  shot(): number | null;
+  /** Client coordinates of a pixel of the shown photo. */
+  clientOfPixel(pixel: Vec2): { x: number; y: number };
+  /** The sketch on the photo: corners, snapped polygon, guidance, plane candidates. */
+  photoSketch(): PhotoSketchState;
 }
 
 declare global {
@@ -61,6 +68,9 @@ export function installTestHook(started: Promise<Editor>): void {
     },
     tool: () => editor?.tools.tool ?? "",
     job: () => editor?.openCloud.state() ?? null,
+    shot: () => editor?.shotView.shot?.id ?? null,
+    clientOfPixel: (pixel) => need().shotView.clientOf(pixel),
+    photoSketch: () => need().photoSketch.state,
     cloud: () => need().viewport.cloud.state(),
     segmentCenter: (segment) => {
       const { viewport } = need();

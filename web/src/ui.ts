@@ -4,8 +4,10 @@ import { type CloudColoring, POINT_BUDGETS } from "./cloud";
 import { h } from "./dom";
 import type { Help } from "./help";
 import type { OpenCloudDialog } from "./jobs";
+import type { PhotoSketch } from "./photosketch";
 import type { PlaneView } from "./planeview";
 import type { Viewport } from "./scene";
+import type { ShotView } from "./shotview";
 import type { Store } from "./store";
 import type { Timeline } from "./timeline";
 import type { ToolName, Tools } from "./tools";
@@ -18,6 +20,8 @@ export interface Editor {
   help: Help;
   openCloud: OpenCloudDialog;
   timeline: Timeline;
+  shotView: ShotView;
+  photoSketch: PhotoSketch;
 }
 
 export function mountToolbar({ store, viewport, planeView, tools, help, openCloud }: Editor): void {

@@ -43,6 +43,8 @@ class EditContext:
     labels: np.ndarray | None = None               # (N,) segment per point
     polygonize: Callable | None = None             # (plane, points, segment) -> [PlanarPolygon]
     fit_plane: Callable | None = None              # (points) -> (normal, offset)
+    photos: object | None = None                   # the project's photo.workspace.PhotoWorkspace
+    segment_cloud: Callable | None = None          # () -> (SegmentCloud, segment ids) | None
 
 
 Operation = Callable[[Change, dict, EditContext], set]
@@ -314,6 +316,101 @@ def sketch_polygon(change: Change, args: dict, context: EditContext) -> set:
     label = args.get("label", "")
     _check_label(label)
     return {new_polygon(change, plane_id, _rings_of(shape), segment=segment, label=label)}
+
+
+@operation
+def sketch_on_shot(change: Change, args: dict, context: EditContext) -> set:
+    """A new polygon from corners ``points`` ([[x, y], ...], undistorted pixels) sketched on photo
+    ``shot``, each corner's ray met with a plane: ``plane`` a plane id, or "best" (the plane of the
+    best-scoring segment); without ``plane``, the same polygon in further ``views`` ([{"shot",
+    "points"}], corners in the same order) triangulated by DLT (a segment's plane within 10 degrees
+    adopted). Optional ``label``."""
+    from snapwright.photo.single_shot import lift_to_plane
+    from snapwright.photo.sketch import check_sketch
+    from snapwright.photo.triangulate import triangulate_polygon
+
+    photos = context.photos
+    if photos is None:
+        raise EditError("the project has no photo network", "shot")
+    shot = _shot(photos, args, "shot")
+    pixels = _sketch(args, "points", check_sketch)
+    label = args.get("label", "")
+    _check_label(label)
+    model = change.model
+    choice = args.get("plane")
+    segment, plane_id = -1, None
+    if choice is None:
+        views = args.get("views")
+        if not isinstance(views, list) or not views:
+            raise EditError('give a plane id, "best", or the polygon in further shots as views', "plane")
+        shots, sketches = [shot], [pixels]
+        for k, view in enumerate(views):
+            if not isinstance(view, dict):
+                raise EditError("must each be {\"shot\", \"points\"}", f"views[{k}]")
+            shots.append(_shot(photos, view, "shot"))
+            sketches.append(_sketch(view, "points", check_sketch))
+            if len(sketches[-1]) != len(pixels):
+                raise EditError(f"has {len(sketches[-1])} corners, the sketch {len(pixels)}", f"views[{k}]")
+        best = _best_segment(photos, shot, pixels, context, required=False)
+        candidate = None if best is None else np.array([*model.segments[best]["normal"], model.segments[best]["offset"]])
+        try:
+            found = triangulate_polygon(shots, sketches, candidate)
+        except SnapwrightError as error:
+            raise EditError(error.reason, "views") from None
+        row, corners = found.plane, found.corners
+        segment = best if found.adjusted else -1
+    else:
+        if choice == "best":
+            segment = _best_segment(photos, shot, pixels, context, required=True)
+            record = model.segments[segment]
+            row = np.array([*record["normal"], record["offset"]])
+            # the segment's own plane in the model when it is still where the segment is
+            fitted = Plane(row[:3], float(row[3]))
+            plane_id = next((p for p, r in sorted(model.planes.items())
+                             if r["segment"] == segment and coplanar(model.plane(p), fitted, context.scale)), None)
+        else:
+            plane_id = _plane(model, args)
+            plane = model.plane(plane_id)
+            row, segment = np.array([*plane.normal, plane.offset]), model.planes[plane_id]["segment"]
+        try:
+            corners = lift_to_plane(shot, pixels, row)
+        except SnapwrightError as error:
+            raise EditError(error.reason, "plane") from None
+    if plane_id is None:
+        plane_id = new_plane(change, row[:3], float(row[3]), segment)
+    flat = change.model.plane(plane_id).to_2d(corners)
+    shape = _region(shapely.Polygon(flat), "points", context.scale)
+    return {new_polygon(change, plane_id, _rings_of(shape), segment=segment, label=label)}
+
+
+def _shot(photos, args: dict, name: str):
+    sid = _int(args, name)
+    if sid not in photos.shots:
+        raise EditError(f"no shot with id {sid}", name, status=404)
+    return photos.shots[sid]
+
+
+def _sketch(args: dict, name: str, check) -> np.ndarray:
+    value = _arg(args, name)
+    try:
+        return check(np.asarray(value, dtype=np.float64), name)
+    except (TypeError, ValueError):
+        raise EditError("must be a list of [x, y] pixels", name) from None
+    except SnapwrightError as error:
+        raise EditError(error.reason, name) from None
+
+
+def _best_segment(photos, shot, pixels: np.ndarray, context: EditContext, required: bool) -> int | None:
+    """The model's id of the best accepted segment for the sketch, or None (an EditError when required)."""
+    cloud = context.segment_cloud() if context.segment_cloud else None
+    if cloud is None:
+        if required:
+            raise EditError("the project has no segmented cloud to choose a plane from", "plane")
+        return None
+    ranked, verdict, _ = photos.candidates(shot.id, pixels, cloud)
+    if not ranked and required:
+        raise EditError(f"no plane found: {verdict.reason}", "plane")
+    return ranked[0]["segment"] if ranked else None
 
 
 @operation

@@ -40,6 +40,7 @@ class Project:
         self.lock = threading.RLock()
         self._cloud: dict[str, np.ndarray | None] | None = None
         self._closed = closed(self.model)
+        self._photos = None      # the PhotoWorkspace once asked for; False: the project has no network
 
     # -- opening and creating ------------------------------------------------------------------
     @classmethod
@@ -139,6 +140,25 @@ class Project:
                 raise SnapwrightError("its cloud and its segment labels do not match in length", self.store.path)
             self._cloud = {"points": points, "normals": normals, "colors": colors, "labels": labels}
         return self._cloud
+
+    def photos(self):
+        """The project's photo network as a :class:`snapwright.photo.workspace.PhotoWorkspace`, or None."""
+        if self._photos is None:
+            from snapwright.photo.cache import load_network
+            from snapwright.photo.workspace import PhotoWorkspace
+
+            cache = load_network(self.store)
+            self._photos = False if cache is None else PhotoWorkspace(cache)
+        return self._photos or None
+
+    def segment_cloud(self):
+        """The cloud grouped by the model's segments for scoring sketches on photos, with the model's
+        segment id of each group; None without a network, a cloud or segments."""
+        photos = self.photos()
+        cloud = self.cloud()
+        if photos is None or cloud["points"] is None or not self.model.segments:
+            return None
+        return photos.segment_cloud(cloud["points"], cloud["labels"], self.model.segments)
 
     @property
     def snapping(self) -> bool:
@@ -255,7 +275,7 @@ class Project:
     # -- internals -------------------------------------------------------------------------------
     def _context(self) -> EditContext:
         snap = self.store.meta("snap")
-        context = EditContext(scale=float(snap["r_max"]))
+        context = EditContext(scale=float(snap["r_max"]), photos=self.photos(), segment_cloud=self.segment_cloud)
         polygonize = self.store.meta("polygonize")
         if polygonize and (self.store.array("points") is not None or self.store.meta("cloud_path")):
             from snapwright.recon.pipeline import PolygonizeSettings, segment_polygons

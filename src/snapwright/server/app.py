@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import asyncio
 import json
+import os
 import re
 import tempfile
 import threading
@@ -54,6 +55,13 @@ class ReconstructRequest(BaseModel):
 
 class OpenRequest(BaseModel):
     name: str = Field(description="a project file in the server's projects folder")
+
+
+class Sketch(BaseModel):
+    """Corners sketched on a shot, in its undistorted pixels."""
+
+    points: list = Field(description="[[x, y], ...] undistorted pixels, at least 3 corners")
+    threshold: float | None = Field(None, ge=0, description="acceptance threshold on h (planes only)")
 
 
 class LogEntry(BaseModel):
@@ -262,6 +270,76 @@ def create_app(project: str | Path, *, data_root: str | Path | None = None,
         cloud, index = budgeted(budget)
         return buffer(cloud["labels"], index, "i4")
 
+    # -- photos (the project's network, undistorted pinhole pixels throughout) ------------------
+    def photos():
+        found = current().photos()
+        if found is None:
+            raise HTTPException(404, "the project has no photo network")
+        return found
+
+    def shot_of(shot_id: int):
+        workspace = photos()
+        if shot_id not in workspace.shots:
+            raise HTTPException(404, f"shot: no shot with id {shot_id}")
+        return workspace
+
+    def sketch_of(sketch: Sketch) -> np.ndarray:
+        from snapwright.photo.sketch import check_sketch
+        try:
+            return check_sketch(np.asarray(sketch.points, dtype=np.float64), "points")
+        except (TypeError, ValueError):
+            raise HTTPException(422, "points: give [[x, y], ...] pixels") from None
+
+    @app.get("/api/shots")
+    def list_shots() -> dict:
+        found = current().photos()
+        return {"shots": [] if found is None else found.summary()}
+
+    @app.get("/api/shots/{shot_id}/image")
+    def shot_image(shot_id: int, max_side: int | None = Query(None, ge=16, le=16384,
+                                                                description="shrink the longer side to this")) -> Response:
+        workspace = shot_of(shot_id)
+        shot = workspace.shots[shot_id]
+        if shot.image is None or not shot.image.is_file():
+            named = f" {shot.image.name}" if shot.image is not None else ""
+            raise HTTPException(404, f"shot {shot_id}: its image file{named} is missing")
+        return Response(workspace.image_jpeg(shot_id, max_side), media_type="image/jpeg",
+                        headers={"Cache-Control": "max-age=3600"})
+
+    @app.get("/api/shots/{shot_id}/camera")
+    def shot_camera(shot_id: int, near: float = Query(0.05, gt=0), far: float = Query(5000.0, gt=0)) -> dict:
+        if not far > near:
+            raise HTTPException(422, f"far: must exceed near ({near}), got {far}")
+        return shot_of(shot_id).camera(shot_id, near, far)
+
+    @app.get("/api/shots/{shot_id}/segments")
+    def shot_line_segments(shot_id: int) -> dict:
+        lines = shot_of(shot_id).segments(shot_id)
+        return {"columns": ["x1", "y1", "x2", "y2", "width"], "segments": np.round(lines, 2).tolist()}
+
+    @app.post("/api/shots/{shot_id}/snap")
+    def snap_on_shot(shot_id: int, sketch: Sketch) -> dict:
+        workspace = shot_of(shot_id)
+        snapped = workspace.snap(shot_id, sketch_of(sketch))
+        return {"corners": snapped.corners.tolist(), "sketch": snapped.sketch.tolist(),
+                "snapped": snapped.snapped.tolist(), "support": snapped.support.tolist()}
+
+    @app.post("/api/shots/{shot_id}/planes")
+    def planes_on_shot(shot_id: int, sketch: Sketch) -> dict:
+        from snapwright.photo.single_shot import DEFAULT_THRESHOLD
+
+        workspace = shot_of(shot_id)
+        project = current()
+        with project.lock:
+            cloud = project.segment_cloud()
+            threshold = DEFAULT_THRESHOLD if sketch.threshold is None else sketch.threshold
+            ranked, verdict, _ = workspace.candidates(shot_id, sketch_of(sketch), cloud, threshold)
+            for entry in ranked:   # the model's plane of the segment, where it has one
+                entry["plane"] = next((p for p, r in sorted(project.model.planes.items())
+                                       if r["segment"] == entry["segment"]), None)
+        return {"candidates": ranked, "threshold": threshold,
+                "guidance": {"colour": verdict.colour, "reason": verdict.reason}}
+
     # -- projects and jobs -----------------------------------------------------------------------
     @app.get("/api/projects")
     def list_projects() -> dict:
@@ -371,7 +449,9 @@ def create_app(project: str | Path, *, data_root: str | Path | None = None,
         except WebSocketDisconnect:
             pass
 
-    static = Path(static) if static else Path(__file__).resolve().parents[3] / "web" / "dist"
+    # SNAPWRIGHT_WEB_DIST serves another build of the editor (e.g. one made outside web/dist)
+    static = Path(static or os.environ.get("SNAPWRIGHT_WEB_DIST") or
+                  Path(__file__).resolve().parents[3] / "web" / "dist")
     if static.is_dir():
         app.mount("/", StaticFiles(directory=static, html=True), name="editor")
     return app
