@@ -557,7 +557,7 @@ def test_project_create_from_network(tmp_path, capsys):
     scan = simulate_scan(truth, ScanSettings(density=40, scanners="all", seed=0))
     network = synthetic_network(Camera(1, "SIMPLE_RADIAL", 320, 240, (250.0, 160.0, 120.0, -0.03)), shots=5,
                                 cloud=scan.points)
-    folder = write_colmap_text(network, tmp_path / "net" / "sparse")
+    write_colmap_text(network, tmp_path / "net" / "sparse")
     (tmp_path / "net" / "images").mkdir()
     for k, shot in enumerate(network.shots.values()):
         photo = np.full((240, 320, 3), 30, np.uint8)

@@ -8,42 +8,18 @@ against a real ``snapwright serve``."""
 
 from __future__ import annotations
 
-import os
-import shutil
 import subprocess
-from pathlib import Path
 
-import pytest
-
+from browser_tools import WEB, require_tools
 from snapwright.model.project import Project
 from snapwright.server.launch import running_server
 from snapwright.synth.models import building_with_windows
 
-WEB = Path(__file__).resolve().parents[1] / "web"
-CHROMIUM = Path(os.environ.get("CHROMIUM", "/usr/bin/chromium"))
 TIMEOUT = 300  # s per script; each takes under a minute here
 
 
-def require_tools() -> str:
-    """Fail (never skip) with the command that provides whatever is missing."""
-    missing = []
-    dist = WEB / "dist"
-    if not (dist / "bench" / "adaptive.html").is_file():
-        missing.append("the editor and its benchmark pages are not built: cd web && npm ci && npm run build")
-    if not (WEB / "node_modules" / "playwright-core").is_dir():
-        missing.append("playwright-core is not installed: cd web && npm ci")
-    if not CHROMIUM.is_file():
-        missing.append("Chromium is missing: apt-get install -y chromium")
-    node = shutil.which("node")
-    if node is None:
-        missing.append("node is not on PATH: install Node.js 20 or newer")
-    if missing:
-        pytest.fail("; ".join(missing), pytrace=False)
-    return node
-
-
 def test_adaptive_soft_shadows_match_the_ground_truth_in_chromium():
-    node = require_tools()
+    node = require_tools("bench/adaptive.html")
     run = subprocess.run([node, str(WEB / "tests" / "adaptive-test.mjs")], cwd=WEB,
                          capture_output=True, text=True, timeout=TIMEOUT)
     print(run.stdout)                                          # one line per check, shown with -s
@@ -52,7 +28,7 @@ def test_adaptive_soft_shadows_match_the_ground_truth_in_chromium():
 
 
 def test_the_editors_sun_study_casts_the_models_shadow(tmp_path):
-    node = require_tools()
+    node = require_tools("bench/adaptive.html")
     polygons, _ = building_with_windows("gable", 0, columns=2)
     project = tmp_path / "house.snapwright"
     Project.from_polygons(project, polygons, r_max=0.1).close()

@@ -7,36 +7,15 @@ PCSS (and the broken variants they fix do not), and a moving light equals PCSS."
 from __future__ import annotations
 
 import os
-import shutil
 import subprocess
-from pathlib import Path
 
-import pytest
+from browser_tools import WEB, require_tools
 
-WEB = Path(__file__).resolve().parents[1] / "web"
-CHROMIUM = Path("/usr/bin/chromium")
 TIMEOUT = 240  # s; about half a minute under SwiftShader
 
 
-def require_tools() -> str:
-    """Fail (never skip) with the command that provides whatever is missing."""
-    missing = []
-    if not (WEB / "dist" / "bench" / "temporal.html").is_file():
-        missing.append("the shadow test bed is not built: cd web && npm ci && npm run build")
-    if not (WEB / "node_modules" / "playwright-core").is_dir():
-        missing.append("playwright-core is not installed: cd web && npm ci")
-    if not CHROMIUM.is_file():
-        missing.append("Chromium is missing: apt-get install -y chromium")
-    node = shutil.which("node")
-    if node is None:
-        missing.append("node is not on PATH: install Node.js 20 or newer")
-    if missing:
-        pytest.fail("; ".join(missing), pytrace=False)
-    return node
-
-
 def test_temporal_pcss_matches_pcss_without_trails():
-    node = require_tools()
+    node = require_tools("bench/temporal.html")
     run = subprocess.run([node, str(WEB / "tests" / "temporal.mjs")], cwd=WEB, capture_output=True, text=True,
                          timeout=TIMEOUT, env={**os.environ, "WEB_DIST": str(WEB / "dist")})
     print(run.stdout)                                          # one line per check, shown with -s

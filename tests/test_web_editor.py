@@ -9,13 +9,12 @@ transform and split, each undone exactly."""
 
 from __future__ import annotations
 
-import shutil
 import subprocess
-from pathlib import Path
 
 import httpx
 import pytest
 
+from browser_tools import WEB, require_tools
 from snapwright.demo import run_demo
 from snapwright.model.project import Project
 from snapwright.server.launch import running_server
@@ -23,26 +22,7 @@ from snapwright.io import write_cloud
 from snapwright.synth import ScanSettings, make_building, simulate_scan
 from snapwright.synth.models import building_with_windows
 
-WEB = Path(__file__).resolve().parents[1] / "web"
-CHROMIUM = Path("/usr/bin/chromium")
 E2E_TIMEOUT = 180  # s; a software-rendered run takes well under a minute
-
-
-def require_tools() -> str:
-    """Fail (never skip) with the command that provides whatever is missing."""
-    missing = []
-    if not (WEB / "dist" / "index.html").is_file():
-        missing.append("the editor is not built: cd web && npm ci && npm run build")
-    if not (WEB / "node_modules" / "playwright-core").is_dir() or not (WEB / "node_modules" / "pngjs").is_dir():
-        missing.append("playwright-core/pngjs are not installed: cd web && npm ci")
-    if not CHROMIUM.is_file():
-        missing.append("Chromium is missing: apt-get install -y chromium")
-    node = shutil.which("node")
-    if node is None:
-        missing.append("node is not on PATH: install Node.js 20 or newer")
-    if missing:
-        pytest.fail("; ".join(missing), pytrace=False)
-    return node
 
 
 @pytest.fixture

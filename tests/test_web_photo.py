@@ -15,7 +15,7 @@ import numpy as np
 from network_project import front_window, network_project
 from snapwright.model.project import Project
 from snapwright.server.launch import running_server
-from test_web_editor import WEB, require_tools
+from browser_tools import WEB, require_tools
 
 E2E_TIMEOUT = 120  # s
 

@@ -227,7 +227,6 @@ def feature_candidates(scene: Scene, *, threshold: float = CORNER_THRESHOLD, gro
 def _texture_corners(texture: Texture, level: int, threshold: float) -> np.ndarray:
     """(N, 2) plane coordinates of the corners of ``texture``'s mip ``level`` inside its faces."""
     image = texture.levels[level]
-    texel = texture.texel * 2 ** level
     if min(image.shape[:2]) < 3 * CORNER_BLOCK:
         return np.zeros((0, 2))
     gray = cv2.cvtColor(image, cv2.COLOR_RGB2GRAY).astype(np.float32) / 255.0
