@@ -2,7 +2,7 @@
 and single-shot planes on crops of their photos, and a facade corner triangulated by DLT from
 three sketched views of a Strecha set against the same corner from the ground-truth cameras.
 
-The data lives in ../shared/data beside the checkout (or $SNAPWRIGHT_SHARED_DATA); these tests fail
+The data lives in ../shared/data beside the checkout (see shared_data.py); these tests fail
 when it is missing, they do not skip.
 
 How the sketches were made: each rectangle below was drawn by eye around a window's outer frame on
@@ -14,12 +14,10 @@ the crop by eye. Snapping then moves the corners onto LSD segments of the crop.
 
 from __future__ import annotations
 
-import os
-from pathlib import Path
-
 import numpy as np
 import shapely
 
+from shared_data import shared_data
 from snapwright.io.networks import read_colmap, read_strecha_cameras
 from snapwright.photo.lines import shot_segments
 from snapwright.photo.network import Network, Shot
@@ -29,15 +27,8 @@ from snapwright.photo.triangulate import fit_plane, reprojection_residuals, tria
 from snapwright.photo.undistort import undistort_shot
 
 
-def shared_data() -> Path:
-    """The team's real data: $SNAPWRIGHT_SHARED_DATA, else ../shared/data beside the checkout."""
-    folder = Path(os.environ.get("SNAPWRIGHT_SHARED_DATA") or Path(__file__).resolve().parents[2] / "shared" / "data")
-    assert folder.is_dir(), f"the shared real data is missing: expected it at {folder} (or set SNAPWRIGHT_SHARED_DATA)"
-    return folder
-
-
 def network(name: str) -> Network:
-    folder = shared_data() / name
+    folder = shared_data(name)
     assert (folder / "sparse").is_dir(), f"{folder} holds no sparse model"
     return read_colmap(folder)
 
@@ -124,7 +115,7 @@ STRECHA_CORNER = 1
 
 
 def test_strecha_corner_from_three_sketched_views_matches_the_true_cameras():
-    folder = shared_data() / "strecha_castle_p19"
+    folder = shared_data("strecha_castle_p19")
     net = network("strecha_castle_p19")
     truth = read_strecha_cameras(folder / "gt_cameras_fullres", downscale=2.0)
     by_name = {shot.name: shot for shot in net.shots.values()}

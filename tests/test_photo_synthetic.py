@@ -10,11 +10,17 @@ The truth outline of a window is its opening in the wall plane: the outer ring o
 of the truth OBJ (the pane sits back in the reveal), which is what a lift onto the wall's plane lands
 on.
 
+The suggestions across the facade's repeated windows lift each window sketch onto the facade's
+plane (an existing polygon's, 6.4.3), not onto a plane facing the source shot: the front is seen
+obliquely, and a camera-facing stand-in rotates and shrinks the projected edges in the neighbour
+shots beyond what repositioning by a translation can make up for (measured 0 of 14 top suggestions
+correct). On its plane the projection is exact up to the sketch, and the 2 px finishing snap keeps
+the outline from being pulled onto the frame and glass lines inside it.
+
 Not here: edge snapping of sketches with corners up to 10 px off onto these windows (measured
 well below a majority within 2 px: the glass edge 5 px inside the 7 cm frame and the brick joints
-outside it compete with the outline, and on plaster the light frame barely shows), and the
-suggestion check across the facade's repeated windows (suggest_polygons finds the right window in
-too few neighbour shots of this network); see the report of the session that wrote this file.
+outside it compete with the outline, and on plaster the light frame barely shows); see the report
+of the session that wrote this file.
 """
 
 from __future__ import annotations
@@ -141,6 +147,22 @@ def _facing(views: Views, sid: int, points: np.ndarray, normal) -> float:
     return float(np.asarray(normal) @ towards / np.linalg.norm(towards))
 
 
+def _front_facade(views: Views):
+    """The brick front (y = 0) sketched (its truth corners' projected outline) in the shot that
+    faces it most squarely among those seeing it whole, lifted onto its best-scoring segment: (the
+    shot, the single-shot polygon)."""
+    corners, _ = _walls(views, [0.0, -1.0, 0.0])
+    seeing = [sid for sid, shot in views.shots.items() if _facing(views, sid, corners, [0.0, -1.0, 0.0]) > 0
+              and np.all(shot.project(corners)[1] > 0)
+              and np.all((shot.project(corners)[0] > 0) & (shot.project(corners)[0] < [WIDTH, HEIGHT]))]
+    assert seeing
+    sid = max(seeing, key=lambda k: _facing(views, k, corners, [0.0, -1.0, 0.0]))
+    shot = views.shots[sid]
+    pixels, _ = shot.project(corners)
+    outline = np.array(shapely.MultiPoint(pixels).convex_hull.exterior.coords)[:-1]
+    return shot, single_shot_polygon(shot, outline, views.cloud)
+
+
 def test_single_shot_corners_within_half_a_percent_of_the_diagonal(views):
     """The brick front (y = 0) sketched in one shot (its truth corners' projected outline) lands on
     the best-scoring segment `reconstruct` finds in the sparse points, which is the facade's plane:
@@ -154,15 +176,7 @@ def test_single_shot_corners_within_half_a_percent_of_the_diagonal(views):
     opening: the wall has a hole there, so the facade's segment has no points inside the window);
     lifted there, the opening's corners are off by more (printed, not required)."""
     corners, windows = _walls(views, [0.0, -1.0, 0.0])
-    seeing = [sid for sid, shot in views.shots.items() if _facing(views, sid, corners, [0.0, -1.0, 0.0]) > 0
-              and np.all(shot.project(corners)[1] > 0)
-              and np.all((shot.project(corners)[0] > 0) & (shot.project(corners)[0] < [WIDTH, HEIGHT]))]
-    assert seeing
-    sid = max(seeing, key=lambda k: _facing(views, k, corners, [0.0, -1.0, 0.0]))
-    shot = views.shots[sid]
-    pixels, _ = shot.project(corners)
-    outline = np.array(shapely.MultiPoint(pixels).convex_hull.exterior.coords)[:-1]
-    facade = single_shot_polygon(shot, outline, views.cloud)
+    shot, facade = _front_facade(views)
     assert guidance(scores=facade.scores).colour == "green"
     wall_error = float(np.max(np.abs(facade.corners @ [0.0, -1.0, 0.0])))
     assert wall_error < 0.005 * views.diagonal
@@ -186,6 +200,45 @@ def test_single_shot_corners_within_half_a_percent_of_the_diagonal(views):
           f"window on its own best segment: worst {on_pane:.3f} m")
     assert count >= 3
     assert worst < 0.005 * views.diagonal
+
+
+def test_suggestions_across_the_facades_repeated_windows(views):
+    """Each window of the brick front, sketched (its opening's projected outline, the snapping
+    target) in a shot that sees it whole, lifted onto the facade's plane (the plane of an existing
+    polygon, found as in the single-shot test) and suggested in every other shot that sees it whole:
+    the top suggestion is the window's outline there (every corner within 2 px of the projected
+    truth opening) in at least 80% of these neighbour shots, although the front has a row of
+    identical windows (and their frames and glass edges a few pixels inside the outline)."""
+    from snapwright.photo.suggest import provisional_corners, suggest_polygons
+
+    _, facade = _front_facade(views)
+    _, windows = _walls(views, [0.0, -1.0, 0.0])
+    correct, pairs, misses = 0, 0, []
+    for window in windows:
+        ring = views.openings[window]
+        seen = _sightings(views, window)
+        for s in seen:
+            source = views.shots[s]
+            sketch, _ = source.project(ring)
+            corners3d = provisional_corners(source, sketch, plane=facade.plane)
+            for t in seen:
+                if t == s:
+                    continue
+                target = views.shots[t]
+                found = suggest_polygons(source, views.images[s], sketch, corners3d, target, views.images[t],
+                                         views.segments[t], on_plane=True)
+                assert all(found[i].score >= found[i + 1].score for i in range(len(found) - 1))
+                expected, _ = target.project(ring)
+                error = float(np.hypot(*(found[0].corners - expected).T).max()) if found else np.inf
+                pairs += 1
+                if error < 2.0:
+                    correct += 1
+                else:
+                    misses.append(f"window {window} shot {s} -> {t}: top {error:.1f} px off")
+    print(f"suggestions: {len(windows)} front windows, top suggestion correct in {correct} of {pairs} "
+          f"neighbour shots ({correct / max(pairs, 1):.0%}); " + "; ".join(misses))
+    assert len(windows) >= 3 and pairs >= 10
+    assert correct >= 0.8 * pairs, (correct, pairs, misses)
 
 
 def test_three_shot_dlt_where_the_cloud_has_no_points(views):

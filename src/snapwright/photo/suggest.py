@@ -14,13 +14,26 @@ provisional 3D position, then repositioned on the target photo's LSD segments:
    puts the edge on the segment's line with the midpoints aligned across;
 4. the adjacent edges follow: the first of them with a well-matching parallel segment near its
    placed position fixes the shift along the first edge; the placed polygon is then snapped to the
-   target's segments (:func:`snapwright.photo.sketch.snap_sketch`), and while some but not all
-   edges snap, moved by the mean displacement of its corners and snapped again (twice at most);
-5. every plausible placement (repeated windows give several) is kept, ranked by colour match,
+   target's segments (:func:`snapwright.photo.sketch.snap_sketch`, its default reach), and while
+   some but not all edges snap, moved by the mean displacement of its corners and snapped again
+   (twice at most);
+5. the finish, a short-range snap (2 px by default, so that the inner frame and glass lines a few
+   pixels inside a window's outline do not pull it in): with 3D corners on the polygon's plane
+   (``on_plane``) the projection's shape is right, so it is the placed polygon moved by the mean
+   displacement of step 4 that is snapped, and the plain projection is a hypothesis of its own;
+   with a stand-in plane facing the source shot the outline of step 4 is refined;
+6. every plausible placement (repeated windows give several) is kept, ranked by colour match,
    share of snapped edges and closeness to the projection; near-duplicates are merged.
+
+The histograms are soft: each sample is split between the two bins whose centres it lies between,
+so that a colour near a bin boundary (shifted a little by the other shot's lighting) does not
+move its whole weight to the neighbouring bin.
 
 The repositioning is a translation in the image plus the final snap: the projection already carries
 the perspective, and what an unknown depth gets wrong between neighbouring shots is mostly a shift.
+That holds for a polygon on its plane (:func:`provisional_corners` with a ``plane``); a stand-in
+plane facing the source shot also gets the shape of an obliquely seen polygon wrong (edges rotated
+and shrunk in the neighbour shot), which the placing snap can only partly make up for.
 """
 
 from __future__ import annotations
@@ -31,6 +44,7 @@ import numpy as np
 
 from snapwright.errors import SnapwrightError
 from snapwright.photo.network import Shot
+from snapwright.photo.single_shot import lift_to_plane
 from snapwright.photo.sketch import PreparedSegments, check_sketch, prepare_segments, snap_sketch
 
 
@@ -75,10 +89,19 @@ def _band_histograms(image: np.ndarray, a: np.ndarray, b: np.ndarray, inside: np
         sampled = image[y, x].reshape(len(a), -1, image.shape[2]).astype(np.float64)
         if grey and image.shape[2] == 3:
             sampled = sampled @ np.array([[0.114], [0.587], [0.299]])           # BGR to luminance
-        values = np.clip(sampled, 0, 255).astype(np.int64) * bins // 256     # (E, S*D, C)
+        # soft binning: each sample split between the two bins whose centres it lies between
+        position = np.clip(sampled, 0, 255) * (bins / 256.0) - 0.5             # (E, S*D, C) in bin units
+        low = np.floor(position)
+        upper = position - low
+        low = low.astype(np.int64)
+        high = np.minimum(low + 1, bins - 1)
+        low = np.maximum(low, 0)
+        rows = bins * np.arange(len(a))[:, None]
         for c in range(channels):
-            flat = values[:, :, c] + bins * np.arange(len(a))[:, None]
-            out[:, side, c] = np.bincount(flat.ravel(), minlength=bins * len(a)).reshape(len(a), bins)
+            weights = np.bincount((low[:, :, c] + rows).ravel(), (1.0 - upper[:, :, c]).ravel(),
+                                  minlength=bins * len(a))
+            weights += np.bincount((high[:, :, c] + rows).ravel(), upper[:, :, c].ravel(), minlength=bins * len(a))
+            out[:, side, c] = weights.reshape(len(a), bins)
     out /= np.maximum(out.sum(axis=3, keepdims=True), 1e-12)
     return out.reshape(len(a), -1) / (2 * channels)                 # each row sums to one
 
@@ -88,10 +111,17 @@ def _similarity(first: np.ndarray, second: np.ndarray) -> np.ndarray:
     return np.sqrt(first) @ np.sqrt(second).T
 
 
-def provisional_corners(shot: Shot, polygon: np.ndarray, depth: float) -> np.ndarray:
-    """(K, 3) corners of ``polygon`` at camera depth ``depth`` (a plane facing the shot), for
-    projecting a polygon that has no plane yet (e.g. the median depth of the points it covers)."""
+def provisional_corners(shot: Shot, polygon: np.ndarray, depth: float | None = None, *, plane=None) -> np.ndarray:
+    """(K, 3) corners of ``polygon`` for projecting it into neighbouring shots: on ``plane`` when
+    given (a :class:`snapwright.model.Plane` or (4,) nx ny nz d: an existing polygon's plane, or that
+    of a segment :func:`snapwright.photo.single_shot.score_segments` rates for the sketch), else at camera depth ``depth`` on a plane facing the shot (e.g. the median
+    depth of the points it covers), a stand-in whose projection is off in shape where the polygon is
+    seen obliquely. Pass ``on_plane=True`` to :func:`suggest_polygons` for corners on a plane."""
     corners = check_sketch(polygon, "polygon")
+    if plane is not None:
+        return lift_to_plane(shot, corners, plane)
+    if depth is None:
+        raise SnapwrightError("give a depth or a plane", "depth")
     if not depth > 0:
         raise SnapwrightError(f"must be positive, got {depth}", "depth")
     rays = shot.ray(corners)
@@ -100,15 +130,21 @@ def provisional_corners(shot: Shot, polygon: np.ndarray, depth: float) -> np.nda
 
 def suggest_polygons(source: Shot, source_image: np.ndarray, polygon: np.ndarray, corners3d: np.ndarray,
                      target: Shot, target_image: np.ndarray, target_segments: np.ndarray | PreparedSegments, *,
-                     bins: int = 8, min_similarity: float = 0.75, angle_tolerance: float = 12.0,
-                     max_candidates: int = 12, distance_tolerance: float | None = None,
+                     bins: int = 8, min_similarity: float = 0.7, angle_tolerance: float = 12.0,
+                     max_candidates: int = 12, distance_tolerance: float = 2.0,
+                     placement_tolerance: float | None = None, on_plane: bool = False,
                      min_snapped: float = 0.5) -> list[Suggestion]:
     """Placements of ``polygon`` (K, 2 pixels of ``source``; ``corners3d`` (K, 3) its provisional
     3D corners) in ``target``, best first; an empty list when nothing plausible is found (the user
     skips the shot). ``min_similarity`` is the smallest Bhattacharyya coefficient of a matching
-    edge; ``distance_tolerance`` (pixels) is the final snap's, by default that of
-    :func:`snap_sketch` for the target image; a placement with fewer than ``min_snapped`` of its
-    edges snapped there is dropped."""
+    edge; ``placement_tolerance`` (pixels) is that of the snap that places a hypothesis, by default
+    that of :func:`snap_sketch` for the target image, ``distance_tolerance`` (pixels) that of the
+    short-range snap that finishes it; a placement with fewer than ``min_snapped`` of its edges
+    snapped there is dropped. ``on_plane``: ``corners3d`` lie on the polygon's plane (an existing
+    polygon's or one found in the cloud, see :func:`provisional_corners`), so the projection's shape
+    is trusted: the plain projection is a hypothesis too, and placements keep its shape (moved by
+    the placing snap's mean shift only) before the short-range snap; else (a stand-in plane facing
+    the source shot) the placing snap's outline is kept and refined."""
     polygon = check_sketch(polygon, "polygon")
     corners3d = np.asarray(corners3d, dtype=np.float64).reshape(-1, 3)
     if len(corners3d) != len(polygon):
@@ -163,17 +199,20 @@ def suggest_polygons(source: Shot, source_image: np.ndarray, polygon: np.ndarray
 
     # best edge first: the one whose best match is most alike
     best_of = np.array([m[1].max() if len(m[1]) else -1.0 for m in matches])
-    if best_of.max() < 0:
-        return []
     first = int(np.argmax(best_of))
     rows, similarity, middles = matches[first]
-    order = np.argsort(-similarity)[:max(4 * max_candidates, 16)]
+    order = np.argsort(-similarity)[:max(4 * max_candidates, 16)] if best_of.max() >= 0 else []
     normal_first = np.array([-d_p[first, 1], d_p[first, 0]])
     mid_first = 0.5 * (a_p[first] + b_p[first])
     sigma = max(scale, 1.0)
 
     suggestions: list[Suggestion] = []
-    for k in order:
+    for k in ([None] if on_plane else []) + list(order):     # None: the plain projection
+        if k is None:
+            snapped = snap_sketch(projected, prepared, size, distance_tolerance=distance_tolerance)
+            suggestions.append(_rated(snapped, projected, target_image, source_hist, edges, target_sign,
+                                      length_p, bins, grey, sigma))
+            continue
         across = (middles[k] - mid_first) @ normal_first
         along = (middles[k] - mid_first) @ d_p[first]
         shift = across * normal_first + along * d_p[first]
@@ -195,18 +234,21 @@ def suggest_polygons(source: Shot, source_image: np.ndarray, polygon: np.ndarray
                 shift = shift + (offset[pick] / slant) * d_p[first]
                 break
         placed = projected + shift
-        snapped = snap_sketch(placed, prepared, size, distance_tolerance=distance_tolerance)
+        snapped = snap_sketch(placed, prepared, size, distance_tolerance=placement_tolerance)
         for _ in range(2):                      # an edge left behind: move by what the others moved, again
             if snapped.snapped.all() or not snapped.snapped.any():
                 break
             placed = placed + (snapped.corners - placed).mean(axis=0)
+            snapped = snap_sketch(placed, prepared, size, distance_tolerance=placement_tolerance)
+        if on_plane:        # the projection's shape is right: moved by the wide snap's mean shift only
+            if snapped.snapped.any():
+                placed = placed + (snapped.corners - placed).mean(axis=0)
             snapped = snap_sketch(placed, prepared, size, distance_tolerance=distance_tolerance)
-        a_t, b_t, _, in_t = edges(snapped.corners, target_sign)
-        hist_t = _band_histograms(target_image, a_t, b_t, in_t, np.maximum(3.0, 0.06 * length_p), bins, grey)
-        colour = float(np.mean(np.sum(np.sqrt(hist_t * source_hist), axis=1)))
-        moved = float(np.hypot(*(snapped.corners - projected).mean(axis=0)))
-        score = colour * (0.5 + 0.5 * snapped.snapped.mean()) * float(np.exp(-(moved / sigma) ** 2))
-        suggestions.append(Suggestion(snapped.corners, score, colour, snapped.snapped, moved))
+        elif snapped.snapped.any():         # the wide snap's outline, refined at short range
+            fine = snap_sketch(snapped.corners, prepared, size, distance_tolerance=distance_tolerance)
+            snapped = fine if fine.snapped.sum() >= snapped.snapped.sum() else snapped
+        suggestions.append(_rated(snapped, projected, target_image, source_hist, edges, target_sign,
+                                  length_p, bins, grey, sigma))
 
     # merge near-duplicates (the same window reached from different segments), best first
     suggestions.sort(key=lambda s: -s.score)
@@ -219,6 +261,18 @@ def suggest_polygons(source: Shot, source_image: np.ndarray, polygon: np.ndarray
         if len(kept) == max_candidates:
             break
     return kept
+
+
+def _rated(snapped, projected, target_image, source_hist, edges, target_sign, length_p, bins, grey,
+           sigma) -> Suggestion:
+    """A snapped placement as a suggestion: its edges' colour match to the source polygon's, the
+    share of snapped edges and the distance from the projection make its score."""
+    a_t, b_t, _, in_t = edges(snapped.corners, target_sign)
+    hist_t = _band_histograms(target_image, a_t, b_t, in_t, np.maximum(3.0, 0.06 * length_p), bins, grey)
+    colour = float(np.mean(np.sum(np.sqrt(hist_t * source_hist), axis=1)))
+    moved = float(np.hypot(*(snapped.corners - projected).mean(axis=0)))
+    score = colour * (0.5 + 0.5 * snapped.snapped.mean()) * float(np.exp(-(moved / sigma) ** 2))
+    return Suggestion(snapped.corners, score, colour, snapped.snapped, moved)
 
 
 def _area(corners: np.ndarray) -> float:
