@@ -1,5 +1,7 @@
-// One triangle over the whole viewport: the screen-space passes (shadow resolve, composite, readback).
-import { BufferAttribute, BufferGeometry, GLSL3, Mesh, OrthographicCamera, RawShaderMaterial, WebGLRenderTarget, WebGLRenderer } from "three";
+// The screen-space passes (shadow resolve, composite, readback): three's FullScreenQuad (one
+// triangle over the viewport) drawn with a raw GLSL3 material.
+import { GLSL3, RawShaderMaterial, WebGLRenderTarget, WebGLRenderer } from "three";
+import { FullScreenQuad } from "three/examples/jsm/postprocessing/Pass.js";
 
 export const FULLSCREEN_VERTEX = /* glsl */ `
 precision highp float;
@@ -7,25 +9,17 @@ in vec3 position;
 void main() { gl_Position = vec4(position.xy, 0.0, 1.0); }`;
 
 export class FullscreenPass {
-  private readonly mesh: Mesh;
-  private readonly camera = new OrthographicCamera();
-
-  constructor() {
-    const geometry = new BufferGeometry();
-    geometry.setAttribute("position", new BufferAttribute(new Float32Array([-1, -1, 0, 3, -1, 0, -1, 3, 0]), 3));
-    this.mesh = new Mesh(geometry);
-    this.mesh.frustumCulled = false;
-  }
+  private readonly quad = new FullScreenQuad();
 
   /** Run `material` once per pixel of `target` (null: the canvas). */
   render(renderer: WebGLRenderer, material: RawShaderMaterial, target: WebGLRenderTarget | null): void {
-    this.mesh.material = material;
+    this.quad.material = material;
     renderer.setRenderTarget(target);
-    renderer.render(this.mesh, this.camera);
+    this.quad.render(renderer);
   }
 
   dispose(): void {
-    this.mesh.geometry.dispose();
+    this.quad.dispose();
   }
 }
 
