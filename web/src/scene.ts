@@ -173,9 +173,9 @@ export class Viewport {
     const rect = this.renderer.domElement.getBoundingClientRect();
     const point = this.cloud.pickPoint(this.camera, this.ndcAt(clientX, clientY), rect.width, rect.height);
     if (!point) return undefined;
-    const { ray } = this.rayAt(clientX, clientY);
-    const distance = point.position.clone().sub(ray.origin).dot(ray.direction);
-    const front = this.rayAt(clientX, clientY).intersectObjects(this.polygons.meshes, false)[0];
+    const raycaster = this.rayAt(clientX, clientY);
+    const distance = point.position.clone().sub(raycaster.ray.origin).dot(raycaster.ray.direction);
+    const front = raycaster.intersectObjects(this.polygons.meshes, false)[0];
     return front && distance > front.distance * (1 - margin) ? undefined : point.segment;
   }
 
