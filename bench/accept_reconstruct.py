@@ -7,6 +7,11 @@ checked: exactly one polygon; plane normal within 0.2 degrees; offset within 0.0
 diagonal; every true corner within 1% of the diagonal of a polygon vertex; at most twice the
 true vertex count.
 
+Beside each face's plane criteria, the least-squares plane of the face's own scan points (the
+points the simulator put on it: an oracle segmentation) is checked too. Least squares is the
+efficient estimator for isotropic Gaussian noise, so where the oracle misses 0.2 degrees, no
+segmentation can be expected to meet it: that is the statistical floor of the criterion.
+
     .venv/bin/python bench/accept_reconstruct.py [--seeds 3] [--holes 3 --outliers 0.01] [--verbose]
 """
 
@@ -14,8 +19,11 @@ from __future__ import annotations
 
 import argparse
 
-from snapwright.evaluate.faces import compare_faces
+import numpy as np
+
+from snapwright.evaluate.faces import compare_faces, truth_regions
 from snapwright.recon import reconstruct
+from snapwright.recon.planes import fit_plane
 from snapwright.synth import BUILDING_TYPES, ScanSettings, make_building, simulate_scan
 
 CRITERIA = {
@@ -35,6 +43,7 @@ def main() -> None:
     parser.add_argument("--verbose", action="store_true", help="print every failing face")
     args = parser.parse_args()
     passed = {name: 0 for name in CRITERIA}
+    oracle = {"normal <= 0.2 deg": 0, "offset <= 0.0002 D": 0}
     faces = complete = 0
     for kind in sorted(BUILDING_TYPES):
         for seed in range(args.seeds):
@@ -42,7 +51,14 @@ def main() -> None:
             scan = simulate_scan(truth, ScanSettings(noise=0.005, scanners="all", seed=seed, holes=args.holes,
                                                      outliers=args.outliers))
             result = reconstruct(scan)
+            regions, region_of = truth_regions(truth)
+            point_face = scan.attributes["face"]
+            point_region = np.where(point_face >= 0, region_of[np.clip(point_face, 0, None)], -1)
             for face in compare_faces(result.soup, result.segments, scan, truth):
+                normal_error, offset_error = _oracle(scan.points[point_region == face.region],
+                                                     regions[face.region], truth.diagonal)
+                oracle["normal <= 0.2 deg"] += normal_error <= 0.2
+                oracle["offset <= 0.0002 D"] += offset_error <= 0.0002
                 faces += 1
                 ok = {name: test(face) for name, test in CRITERIA.items()}
                 for name, good in ok.items():
@@ -53,8 +69,18 @@ def main() -> None:
     print(f"{faces} truth faces with >= 1% of the points ({len(BUILDING_TYPES)} types x {args.seeds} seeds, "
           f"holes {args.holes}, outliers {args.outliers:.0%})")
     for name, count in passed.items():
-        print(f"  {name:20s} {count:4d}  ({count / faces:.0%})")
+        floor = f"   least squares on the face's own points: {oracle[name]:4d} ({oracle[name] / faces:.0%})" \
+            if name in oracle else ""
+        print(f"  {name:20s} {count:4d}  ({count / faces:.0%}){floor}")
     print(f"  {'all criteria':20s} {complete:4d}  ({complete / faces:.0%})")
+
+
+def _oracle(points: np.ndarray, region, diagonal: float) -> tuple[float, float]:
+    """Normal error (degrees) and offset error (x diagonal) of the least-squares plane of ``points``."""
+    normal, offset = fit_plane(points)
+    cosine = min(abs(float(normal @ region.plane.normal)), 1.0)
+    centre = region.plane.to_3d(np.asarray(region.shape.centroid.coords))[0]
+    return float(np.degrees(np.arccos(cosine))), abs(float(normal @ centre) - offset) / diagonal
 
 
 if __name__ == "__main__":

@@ -20,6 +20,8 @@ BAND = 3.0      # inliers within BAND robust standard deviations
 REFITS = 5
 CELL_POINTS = 16   # points per cell of the parallel-structure test
 CELL_Z = 2.5      # standard errors that make a cell parallel structure
+COHERENT_ROUNDS = 4
+RELATIVE_FLOOR = 1e-9   # of the points' extent: the smallest noise level believed
 
 
 def fit_plane(points: np.ndarray) -> tuple[np.ndarray, float]:
@@ -55,24 +57,32 @@ def lmeds_plane(points: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarra
     normal, offset = normals[best], offsets[best]
     # robust scale with the small-sample correction of Rousseeuw and Leroy (1987)
     sigma = 1.4826 * (1 + 5 / max(len(probe) - 3, 1)) * np.sqrt(medians[best])
+    # noise-free points still scatter by rounding: a floor relative to the extent keeps the band
+    # (and the cell test) from judging rounding errors
+    floor = RELATIVE_FLOOR * float(np.ptp(points, axis=0).max())
     inliers = np.ones(len(points), dtype=bool)
     for _ in range(REFITS):
-        inliers = np.abs(points @ normal - offset) <= BAND * max(sigma, 1e-12)
+        inliers = np.abs(points @ normal - offset) <= BAND * max(sigma, floor)
         if inliers.sum() < 3:
             break
         normal, offset = fit_plane(points[inliers])
         residual = points[inliers] @ normal - offset
         sigma = 1.4826 * np.median(np.abs(residual - np.median(residual)))
-    fitted = inliers
-    for _ in range(2):
-        coherent = _coherent(points, normal, offset, sigma, fitted)
-        if coherent.sum() < 3 or coherent.sum() == fitted.sum():
+    # cells are judged afresh against each refitted plane: judged against a plane that a parallel
+    # structure pulled aside, the wall's own cells on the far side look off-plane more often than
+    # those on the near side, and dropping them for good would bias the offset
+    fitted, cell_sigma = inliers, sigma
+    for _ in range(COHERENT_ROUNDS):
+        coherent = _coherent(points, normal, offset, max(cell_sigma, floor), inliers)
+        if coherent.sum() < 3 or np.array_equal(coherent, fitted):
             break
         fitted = coherent
         normal, offset = fit_plane(points[fitted])
+        residual = points[fitted] @ normal - offset
+        cell_sigma = 1.4826 * np.median(np.abs(residual - np.median(residual)))
     # the band, not the coherent cells, decides membership: a pane within the noise
     # belongs to its wall's polygon, it only must not tilt or shift the wall's plane
-    return normal, offset, np.abs(points @ normal - offset) <= BAND * max(sigma, 1e-12)
+    return normal, offset, np.abs(points @ normal - offset) <= BAND * max(sigma, floor)
 
 
 def _coherent(points: np.ndarray, normal: np.ndarray, offset: float, sigma: float,
