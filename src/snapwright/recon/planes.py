@@ -21,6 +21,7 @@ REFITS = 5
 CELL_POINTS = 16   # points per cell of the parallel-structure test
 CELL_Z = 2.5      # standard errors that make a cell parallel structure
 COHERENT_ROUNDS = 4
+CHANCE = 0.0124   # share of cells over CELL_Z by noise alone (two-sided normal tail)
 RELATIVE_FLOOR = 1e-9   # of the points' extent: the smallest noise level believed
 
 
@@ -114,6 +115,12 @@ def _coherent(points: np.ndarray, normal: np.ndarray, offset: float, sigma: floa
     with np.errstate(invalid="ignore", divide="ignore"):
         z = np.abs(total / count) * np.sqrt(count) / max(sigma, 1e-12)
     flagged = (z > CELL_Z) & (count >= CELL_POINTS // 2)
+    # noise alone flags about CHANCE of the cells; leaving those out (and their neighbours) would
+    # only cost efficiency and tilt a small face, so a parallel structure must flag clearly more
+    cells = np.count_nonzero(count >= CELL_POINTS // 2)
+    expected = CHANCE * cells
+    if flagged.sum() <= expected + 3 * np.sqrt(expected) + 1:
+        return inliers
     # a pane's border cells hold only part of it and stay under the threshold: take them too
     flagged = ndimage.binary_dilation(flagged, structure=np.ones((3, 3), dtype=bool))
     off_plane = flagged[key[:, 0], key[:, 1]]
