@@ -9,7 +9,18 @@ with the sparse, feature-like point cloud that structure from motion would have 
   Intrinsics like a real camera: square pixels, focal length from the horizontal field of view,
   the principal point slightly off the image centre, and (unless turned off) a mild OPENCV lens
   distortion (k1 = -0.05, k2 = 0.012, p1 = 2e-4, p2 = -1.5e-4) so undistortion is exercised.
-* Photos: :func:`snapwright.synth.render.render`, with a per-photo exposure gain.
+* Photos: :func:`snapwright.synth.render.render`, with a per-photo exposure gain and (optionally)
+  per-photo white-balance gains (:func:`photo_lighting`), so that texture seams carry brightness
+  and colour steps; where the extremes would saturate the brightest albedo under the brightest
+  sun, the network's gains are scaled down together (never with the defaults: 0.1 under the
+  default sun).
+* Sun (``sun_shadows``, :func:`seeded_sun`): a seeded site (latitude, longitude) and UTC time
+  whose solar position has the sun 25 to 60 degrees high and within 60 degrees of facing the
+  front facade (-y is south), photos taken a few seconds apart (each with its own sun vector),
+  and cast shadows (:func:`snapwright.synth.render.sun_visibility`).
+* Occluders (``occluders``, :mod:`snapwright.synth.occluders`): trees, parked cars and street
+  lamps between the photographer's path and the facades; they hide points and cast shadows but
+  take no feature points themselves.
 * Points (:func:`feature_candidates`, :func:`sparse_points`): corners of the albedo textures
   (OpenCV's minimum-eigenvalue corner measure on each texture's mip levels nearest 1 and 4 cm per
   texel, local maxima above an absolute threshold: mortar crossings, tile corners, window frames,
@@ -27,6 +38,7 @@ from __future__ import annotations
 import json
 import os
 from dataclasses import asdict, dataclass, field
+from datetime import datetime, timedelta, timezone
 from pathlib import Path
 
 import cv2
@@ -39,8 +51,9 @@ from snapwright.io.mesh import PolygonMesh
 from snapwright.io.progress import progress_bar
 from snapwright.photo.network import Camera, Network, Shot
 from snapwright.synth.buildings import make_building
-from snapwright.synth.render import Lighting, Scene, building_scene, render
-from snapwright.synth.textures import Texture
+from snapwright.synth.occluders import Occluder, add_occluders, place_occluders
+from snapwright.synth.render import Lighting, Scene, building_scene, irradiance, render, solar_direction
+from snapwright.synth.textures import Palette, Texture
 
 EYE_HEIGHT = (1.5, 1.8)
 DISTORTION = (-0.05, 0.012, 2e-4, -1.5e-4)   # OPENCV k1 k2 p1 p2
@@ -50,6 +63,11 @@ CORNER_BLOCK = 5             # texels: the corner measure's window; a corner is 
 PANE_CORNER_SCALE = 0.2      # metres: the corners of window and door panes, seen at any distance
 CORNER_THRESHOLD = 2e-4      # minimum eigenvalue (OpenCV's scale, luminance in [0, 1])
 MAX_PHOTOS = 2000
+MAX_OCCLUDERS = 30           # a street's worth; fewer fit around a small building (refused then)
+BRIGHTEST_ALBEDO = 0.97      # plaster and window frames: the gains keep it below saturation
+SUN_ELEVATION = (25.0, 60.0)  # degrees
+SUN_OFF_FRONT = 60.0         # degrees: the most the sun's azimuth leaves the front facade's (south)
+PHOTO_INTERVAL = 10.0        # seconds between two photos (at most 10 minutes for all of them)
 
 
 @dataclass(frozen=True)
@@ -66,6 +84,9 @@ class PhotoSettings:
     exposure: float = 0.1             # per-photo gain uniform in [1 - exposure, 1 + exposure]
     max_points: int = 5000            # a random subset when more corners are seen twice
     ground_points: bool = True        # corners on the paved ground around the building too
+    occluders: int = 0                # trees, cars and street lamps in front of the facades
+    sun_shadows: bool = False         # a seeded sun (site and time) and cast shadows
+    white_balance: float = 0.0        # per-photo gain of each RGB channel uniform in [1 - w, 1 + w]
 
     def check(self) -> None:
         if not 2 <= self.photos <= MAX_PHOTOS:
@@ -82,12 +103,35 @@ class PhotoSettings:
             raise SnapwrightError(f"must be in [0, 1), got {self.exposure}", "--exposure")
         if not 1 <= self.max_points <= 10_000_000:
             raise SnapwrightError(f"must be between 1 and 10000000, got {self.max_points}", "--max-points")
+        if not 0 <= self.occluders <= MAX_OCCLUDERS:
+            raise SnapwrightError(f"must be between 0 and {MAX_OCCLUDERS}, got {self.occluders}", "--occluders")
+        if not (np.isfinite(self.white_balance) and 0 <= self.white_balance <= 0.5):
+            raise SnapwrightError(f"must be in [0, 0.5], got {self.white_balance}", "--white-balance")
+
+
+@dataclass(frozen=True)
+class Sun:
+    """Where the sun is for one photo: the unit vector towards it (world: x east, y north, z up),
+    the UTC time and the site that give it."""
+
+    direction: np.ndarray
+    time: datetime
+    latitude: float
+    longitude: float
+
+    def as_dict(self) -> dict:
+        x, y, z = self.direction
+        return {"sun": [round(float(c), 6) for c in self.direction], "timestamp": self.time.isoformat(),
+                "latitude": round(self.latitude, 4), "longitude": round(self.longitude, 4),
+                "azimuth_degrees": round(float(np.degrees(np.arctan2(x, y)) % 360), 3),
+                "elevation_degrees": round(float(np.degrees(np.arcsin(z))), 3)}
 
 
 @dataclass
 class SyntheticNetwork:
     """A network with its truth: the model, the scene it was rendered from, per point its scene
-    face and material, per shot its light (exposure included)."""
+    face and material, per shot its light (exposure included), the occluders; truth queries for
+    texturing tests by truth face (:meth:`albedo_at`, :meth:`irradiance_at`, :meth:`unoccluded`)."""
 
     network: Network
     truth: PolygonMesh
@@ -96,10 +140,27 @@ class SyntheticNetwork:
     point_faces: np.ndarray                  # (N,) scene face of every point
     settings: PhotoSettings
     summary: dict = field(default_factory=dict)
+    occluders: list[Occluder] = field(default_factory=list)
 
     @property
     def point_materials(self) -> list[str]:
         return [self.scene.textures[self.scene.texture_of[f]].material for f in self.point_faces]
+
+    def albedo_at(self, points: np.ndarray, truth_faces: np.ndarray, footprint: np.ndarray | float = 0.0
+                  ) -> np.ndarray:
+        """(N, 3) float32 true albedo in [0, 1] of (N, 3) points on the truth faces (indices into
+        ``truth``), filtered to ``footprint`` metres (0: the finest texels; no light)."""
+        return self.scene.albedo(points, self.scene.scene_faces(truth_faces), footprint)
+
+    def irradiance_at(self, points: np.ndarray, truth_faces: np.ndarray, shot_id: int) -> np.ndarray:
+        """(N,) light on the points in shot ``shot_id``: ambient + sun x max(0, n . s) x visibility
+        (0 in a cast shadow); a photo's pixel is albedo x this x the shot's ``lighting[id].gain``."""
+        return irradiance(self.scene, points, self.scene.scene_faces(truth_faces), self.lighting[shot_id])
+
+    def unoccluded(self, points: np.ndarray, shot_id: int) -> np.ndarray:
+        """(N,) bool: shot ``shot_id``'s centre sees each surface point, nothing (occluder or
+        building) in between; whether it is in the frame is not tested."""
+        return self.scene.unoccluded(self.network.shots[shot_id].center, points)
 
 
 def make_camera(settings: PhotoSettings) -> Camera:
@@ -192,7 +253,7 @@ def feature_candidates(scene: Scene, *, threshold: float = CORNER_THRESHOLD, gro
     (N,) scene faces and (N,) scales in metres."""
     found: list[tuple[np.ndarray, np.ndarray, float]] = []
     for texture in scene.textures:
-        if not ground and scene.truth_face[texture.faces[0]] < 0:
+        if scene.labels[texture.faces[0]] == "occluder" or (not ground and scene.truth_face[texture.faces[0]] < 0):
             continue
         levels = sorted({int(np.clip(np.round(np.log2(scale / texture.texel)), 0, len(texture.levels) - 1))
                          for scale in CORNER_SCALES})
@@ -261,11 +322,7 @@ def visible_in(scene: Scene, shot: Shot, points: np.ndarray, faces: np.ndarray, 
         seen &= (pixels[:, 0] >= margin) & (pixels[:, 0] <= camera.width - margin)
         seen &= (pixels[:, 1] >= margin) & (pixels[:, 1] <= camera.height - margin)
     at = np.flatnonzero(seen)
-    if len(at):
-        directions = -to_camera[at] / distance[at, None]
-        origins = np.ascontiguousarray(np.broadcast_to(shot.center, directions.shape))
-        _, hit = scene.cast(origins, directions)
-        seen[at] = hit >= distance[at] * (1 - 1e-5) - 2e-3
+    seen[at] = scene.unoccluded(shot.center, points[at])
     return seen, pixels
 
 
@@ -302,26 +359,66 @@ def sparse_points(scene: Scene, shots: list[Shot], settings: PhotoSettings
     return points, faces, colors, observations
 
 
-def photo_lighting(settings: PhotoSettings, count: int) -> list[Lighting]:
-    """One light per photo: the same sun, a seeded exposure gain each."""
+def seeded_sun(seed: int, count: int) -> list[Sun]:
+    """The sun of each of ``count`` photos: a site and a first UTC time drawn from ``seed`` until the
+    sun stands SUN_ELEVATION high within SUN_OFF_FRONT of the south (the front facade), then one
+    photo every PHOTO_INTERVAL seconds (all of them within ten minutes)."""
+    rng = np.random.default_rng([seed, 7700])
+    while True:
+        latitude, longitude = rng.uniform(35, 55), rng.uniform(-10, 20)
+        start = datetime(2026, 1, 1, tzinfo=timezone.utc) + timedelta(days=int(rng.integers(60, 300)),
+                                                                       minutes=int(rng.integers(6 * 60, 18 * 60)))
+        x, y, z = solar_direction(start, latitude, longitude)
+        azimuth, elevation = np.degrees(np.arctan2(x, y)) % 360, np.degrees(np.arcsin(z))
+        if SUN_ELEVATION[0] <= elevation <= SUN_ELEVATION[1] and abs(azimuth - 180) <= SUN_OFF_FRONT:
+            break
+    step = min(PHOTO_INTERVAL, 600.0 / max(count, 1))
+    times = [start + timedelta(seconds=round(k * step, 3)) for k in range(count)]
+    return [Sun(solar_direction(t, latitude, longitude), t, float(latitude), float(longitude)) for t in times]
+
+
+def photo_lighting(settings: PhotoSettings, count: int, suns: list[Sun] | None = None) -> list[Lighting]:
+    """One light per photo: the default sun (or each photo's of ``suns``, with cast shadows), a seeded
+    exposure gain in [1 - e, 1 + e] and white-balance gains in [1 - w, 1 + w] per channel, all
+    scaled down together when the brightest photo would saturate BRIGHTEST_ALBEDO on a wall facing
+    the sun (never with the defaults: 0.1 under the default sun)."""
     rng = np.random.default_rng([settings.seed, 7500])
     gains = 1 + settings.exposure * rng.uniform(-1, 1, count)
-    return [Lighting(exposure=float(g)) for g in gains]
+    balance = np.ones((count, 3), np.float32)
+    if settings.white_balance:
+        balance = (1 + settings.white_balance * np.random.default_rng([settings.seed, 7510]).uniform(-1, 1, (count, 3))
+                   ).astype(np.float32)
+    lights = [Lighting(exposure=float(g), white_balance=b) for g, b in zip(gains, balance)]
+    if suns is not None:
+        lights = [Lighting(sun=sun.direction, shadows=True, exposure=light.exposure, white_balance=light.white_balance)
+                  for light, sun in zip(lights, suns)]
+    # walls are vertical: the most sun they get is cos(elevation)
+    peak = max(light.ambient + light.sun_strength * np.hypot(*light.sun[:2]) for light in lights) if lights else 1.0
+    brightest = (1 + settings.exposure) * (1 + settings.white_balance) * peak * BRIGHTEST_ALBEDO
+    if brightest > 1:
+        for light in lights:
+            light.exposure /= brightest
+    return lights
 
 
 def synthesize_network(kind: str, settings: PhotoSettings, folder: str | os.PathLike | None = None, *,
                        progress: bool = False, truth: PolygonMesh | None = None) -> SyntheticNetwork:
-    """Build building ``kind`` (seed from ``settings``), render its photos and make its sparse
-    cloud. With ``folder``: write ``images/IMG_####.jpg``, ``sparse/`` (a COLMAP text model) and
-    ``synth.json`` (settings, lights, counts) there."""
+    """Build building ``kind`` (seed from ``settings``), place its occluders, render its photos and
+    make its sparse cloud. With ``folder``: write ``images/IMG_####.jpg``, ``sparse/`` (a COLMAP
+    text model) and ``synth.json`` (settings, per photo its light, gains and sun, the occluders,
+    counts) there."""
     settings.check()
     truth = truth if truth is not None else make_building(kind, settings.seed)
     camera = make_camera(settings)
     shots = photographer_shots(truth, settings, camera)
     (x0, y0, _), (x1, y1, _) = truth.bounds
     reach = max(max(x0 - c[0], c[0] - x1, y0 - c[1], c[1] - y1) for c in (s.center for s in shots))
+    suns = seeded_sun(settings.seed, len(shots)) if settings.sun_shadows else None
+    occluders = place_occluders(truth, settings.occluders, np.array([s.center for s in shots]), settings.seed,
+                                suns[0].direction if suns else None)
     scene = building_scene(truth, settings.seed, surroundings=reach + 10.0)
-    lights = photo_lighting(settings, len(shots))
+    add_occluders(scene, occluders, Palette.from_seed(settings.seed), settings.seed)
+    lights = photo_lighting(settings, len(shots), suns)
     points, faces, colors, observations = sparse_points(scene, shots, settings)
     if len(points) == 0:
         raise SnapwrightError("no texture corner is seen by two photos; add photos or raise the resolution",
@@ -351,12 +448,14 @@ def synthesize_network(kind: str, settings: PhotoSettings, folder: str | os.Path
         "settings": asdict(settings), "pixel_noise": settings.noise, "points": int(len(points)),
         "observations": int(sum(len(seen) for seen in observations)),
         "points_by_material": {m: materials.count(m) for m in sorted(set(materials))},
-        "lighting": {shot.name: light.as_dict() for shot, light in zip(shots, lights)},
+        "lighting": {shot.name: {**light.as_dict(), **(suns[k].as_dict() if suns else {})}
+                     for k, (shot, light) in enumerate(zip(shots, lights))},
+        "occluders": [o.as_dict() for o in occluders],
         "conventions": "COLMAP: x_cam = R X + t, x right, y down, looking along +z, the centre of the "
                        "top-left pixel at (0.5, 0.5); metres; z up; the front facade faces -y",
     }
     result = SyntheticNetwork(network, truth, scene, {shot.id: light for shot, light in zip(shots, lights)},
-                              faces, settings, summary)
+                              faces, settings, summary, occluders)
     if folder is not None:
         from snapwright.io.networks import write_colmap_text
 

@@ -4,8 +4,8 @@ the nearest polygon per ray by Embree (through trimesh), albedo from baked textu
 A :class:`Scene` is the truth building plus its surroundings, every face planar and textured:
 the building's faces (its downward ground faces left out: the ground plane covers them) and
 environment faces (the ground plane: paving, then grass). Environment faces carry truth index
--1; occluders for texturing tests (trees, cars, poles, issue 11) are more environment faces:
-:meth:`Scene.add_faces` takes them with their textures, and nothing else changes.
+-1; occluders for texturing tests (trees, cars, poles: :mod:`snapwright.synth.occluders`) are
+more environment faces, added by :meth:`Scene.add_faces` with their textures.
 
 Rendering a shot (:func:`render`):
 
@@ -14,46 +14,61 @@ Rendering a shot (:func:`render`):
 2. the first triangle each ray hits (Embree), mapped to its planar face; the hit point from the
    face's plane in float64, so it lies on the truth surface to rounding;
 3. albedo: the face's texture, trilinear at the pixel's footprint on the surface;
-4. light (:class:`Lighting`): ambient + sun x max(0, n . s) x visibility, times the photo's
-   exposure gain; ``visibility`` is 1 today: cast shadows (a shadow ray per hit towards the sun,
-   ``intersects_any`` on the same scene) belong in :func:`sun_visibility`, the one place that
-   changes when issue 11 adds them; sky where no face is hit.
+4. light (:class:`Lighting`, :func:`irradiance`): ambient + sun x max(0, n . s) x visibility,
+   times the photo's exposure gain and per-channel white balance; ``visibility``
+   (:func:`sun_visibility`) is 1, or with ``Lighting.shadows`` a hard cast shadow: one ray per lit
+   hit point, lifted 1 mm off its face, towards the sun through the same scene (every face casts,
+   occluders included; the 2 x 2 edge samples soften shadow edges that coincide with face edges);
+   sky where no face is hit.
 
 The result keeps the albedo image (the truth for texturing), the face index and the depth
-(camera z) of every pixel centre, so tests and texturing can compare against exact values.
+(camera z) of every pixel centre, so tests and texturing can compare against exact values;
+:meth:`Scene.albedo`, :func:`irradiance` and :meth:`Scene.unoccluded` give the same truth at any
+surface point.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from datetime import datetime, timezone
 
 import cv2
 import numpy as np
 import trimesh
 
+from snapwright.errors import SnapwrightError
 from snapwright.geometry import newell_normal, plane_frame, triangulate_polygon
 from snapwright.io.mesh import PolygonMesh
 from snapwright.photo.network import Camera, Shot
 from snapwright.synth.textures import Palette, Texture, bake
 
 PAVED = 2.5   # metres of paving around the building's bounding box
+SHADOW_LIFT = 1e-3   # metres a shadow ray starts off its face: well above Embree's float32 error
 
 
 @dataclass
 class Lighting:
     """Light of one photo. ``sun``: unit vector towards the sun; irradiance = ambient + sun_strength
-    x max(0, n . sun) x visibility; ``exposure``: the camera's gain on top (1 = nominal)."""
+    x max(0, n . sun) x visibility; ``exposure``: the camera's gain on top (1 = nominal);
+    ``white_balance``: (3,) RGB gains on top of that; ``shadows``: cast shadows (sun_visibility)."""
 
     sun: np.ndarray = field(default_factory=lambda: sun_direction(150.0, 40.0))
     ambient: float = 0.55
     sun_strength: float = 0.5
     exposure: float = 1.0
-    shadows: bool = False      # cast shadows: not implemented yet (see sun_visibility)
+    shadows: bool = False
+    white_balance: np.ndarray = field(default_factory=lambda: np.ones(3, np.float32))
+
+    @property
+    def gain(self) -> np.ndarray:
+        """(3,) the photo's RGB gain: exposure x white balance (pixel = albedo x irradiance x gain)."""
+        return self.exposure * np.asarray(self.white_balance, np.float64)
 
     def as_dict(self) -> dict:
         return {"sun": [round(float(x), 6) for x in self.sun], "ambient": self.ambient,
                 "sun_strength": self.sun_strength, "exposure": round(float(self.exposure), 6),
-                "shadows": self.shadows}
+                "white_balance": [round(float(x), 6) for x in self.white_balance],
+                "gain": [round(float(x), 6) for x in self.gain], "shadows": self.shadows}
 
 
 def sun_direction(azimuth: float, elevation: float) -> np.ndarray:
@@ -61,6 +76,26 @@ def sun_direction(azimuth: float, elevation: float) -> np.ndarray:
     and elevation (degrees above the horizon)."""
     a, e = np.radians(azimuth), np.radians(elevation)
     return np.array([np.cos(e) * np.sin(a), np.cos(e) * np.cos(a), np.sin(e)])
+
+
+def solar_direction(when: datetime, latitude: float, longitude: float) -> np.ndarray:
+    """Unit vector (east, north, up) towards the sun at UTC time ``when`` seen from ``latitude``,
+    ``longitude`` (degrees, east positive): declination and equation of time by Spencer's (1971)
+    Fourier series in the fractional year, good to a few tenths of a degree."""
+    when = when.astimezone(timezone.utc)
+    hours = when.hour + when.minute / 60 + when.second / 3600
+    year = 2 * np.pi / 365 * (when.timetuple().tm_yday - 1 + (hours - 12) / 24)
+    harmonics = np.array([1, np.cos(year), np.sin(year), np.cos(2 * year), np.sin(2 * year),
+                          np.cos(3 * year), np.sin(3 * year)])
+    declination = harmonics @ [0.006918, -0.399912, 0.070257, -0.006758, 0.000907, -0.002697, 0.00148]
+    equation_of_time = 229.18 * (harmonics[:5] @ [0.000075, 0.001868, -0.032077, -0.014615, -0.040849])
+    solar_minutes = hours * 60 + equation_of_time + 4 * longitude
+    hour_angle = np.radians(solar_minutes / 4 - 180)
+    phi = np.radians(latitude)
+    east = -np.cos(declination) * np.sin(hour_angle)
+    north = np.cos(phi) * np.sin(declination) - np.sin(phi) * np.cos(declination) * np.cos(hour_angle)
+    up = np.sin(phi) * np.sin(declination) + np.cos(phi) * np.cos(declination) * np.cos(hour_angle)
+    return np.array([east, north, up]) / np.linalg.norm([east, north, up])
 
 
 @dataclass
@@ -107,6 +142,44 @@ class Scene:
             self._mesh = trimesh.Trimesh(np.concatenate(vertices), np.concatenate(triangles), process=False)
             self._triangle_face = np.concatenate(owner)
         return self._mesh
+
+    def albedo(self, points: np.ndarray, faces: np.ndarray, footprint: np.ndarray | float = 0.0) -> np.ndarray:
+        """(N, 3) float32 true albedo in [0, 1] of (N, 3) points on scene ``faces``, filtered to
+        ``footprint`` metres (0: the finest texels), the values :func:`render` lights."""
+        points, faces = np.asarray(points, np.float64).reshape(-1, 3), np.asarray(faces, np.int64).ravel()
+        footprint = np.broadcast_to(np.asarray(footprint, np.float64), len(points))
+        textures = np.asarray(self.texture_of)[faces]
+        out = np.zeros((len(points), 3), np.float32)
+        for t in np.unique(textures):
+            at = np.flatnonzero(textures == t)
+            texture = self.textures[t]
+            out[at] = texture.sample(texture.uv(points[at]), footprint[at])
+        return out
+
+    def unoccluded(self, center: np.ndarray, points: np.ndarray, tolerance: float = 2e-3) -> np.ndarray:
+        """(N,) bool: the ray from ``center`` to each of the (N, 3) surface points reaches it before
+        any face (within ``tolerance`` metres and 1e-5 of the distance); whether it is in some
+        camera's frame or facing it is the caller's test."""
+        points = np.asarray(points, np.float64).reshape(-1, 3)
+        offsets = points - center
+        distance = np.linalg.norm(offsets, axis=1)
+        seen = np.zeros(len(points), bool)
+        at = np.flatnonzero(distance > 0)
+        if len(at):
+            origins = np.ascontiguousarray(np.broadcast_to(center, (len(at), 3)), dtype=np.float64)
+            _, hit = self.cast(origins, offsets[at] / distance[at, None])
+            seen[at] = hit >= distance[at] * (1 - 1e-5) - tolerance
+        return seen
+
+    def scene_faces(self, truth_faces: np.ndarray) -> np.ndarray:
+        """The scene face of each truth face index (the renderer leaves the downward ground faces
+        out: those are refused, naming the index)."""
+        index = {k: f for f, k in enumerate(self.truth_face) if k >= 0}
+        missing = [int(k) for k in np.ravel(truth_faces) if int(k) not in index]
+        if missing:
+            raise SnapwrightError("is not a rendered truth face (ground faces and unknown indices are not)",
+                                  f"truth face {missing[0]}")
+        return np.array([index[int(k)] for k in np.ravel(truth_faces)], np.int64)
 
     def cast(self, origins: np.ndarray, directions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The face (-1: none) and the distance along each unit ray to its first hit."""
@@ -251,15 +324,28 @@ def camera_rays(camera: Camera) -> np.ndarray:
 
 
 def sun_visibility(scene: Scene, points: np.ndarray, faces: np.ndarray, lighting: Lighting) -> np.ndarray:
-    """(N,) fraction of the sun each hit point sees: 1 everywhere until cast shadows are added.
+    """(N,) fraction of the sun each point on scene ``faces`` sees: 1 without ``lighting.shadows``;
+    with them 0 where a ray from the point (lifted SHADOW_LIFT off its face) towards the sun hits
+    any face (hard shadows). Points facing away from the sun need no ray: their sun term is 0."""
+    visible = np.ones(len(points))
+    if not lighting.shadows or len(points) == 0:
+        return visible
+    normals = np.asarray(scene.normals)[faces]
+    at = np.flatnonzero(normals @ lighting.sun > 0)
+    if len(at):
+        origins = points[at] + SHADOW_LIFT * normals[at]
+        directions = np.ascontiguousarray(np.broadcast_to(lighting.sun, origins.shape), dtype=np.float64)
+        visible[at] = ~scene.mesh.ray.intersects_any(np.ascontiguousarray(origins), directions)
+    return visible
 
-    The extension point for issue 11: a shadow ray from each point (lifted off its face) towards
-    ``lighting.sun`` with ``scene.mesh.ray.intersects_any`` gives hard shadows; occluders are
-    scene faces like any other, so they cast shadows too.
-    """
-    if lighting.shadows:
-        raise NotImplementedError("cast shadows are not implemented yet (issue 11)")
-    return np.ones(len(points))
+
+def irradiance(scene: Scene, points: np.ndarray, faces: np.ndarray, lighting: Lighting) -> np.ndarray:
+    """(N,) float32 light falling on (N, 3) points of scene ``faces`` before the camera's gain:
+    ambient + sun_strength x max(0, n . sun) x sun visibility."""
+    points, faces = np.asarray(points, np.float64).reshape(-1, 3), np.asarray(faces, np.int64).ravel()
+    normals = np.asarray(scene.normals)[faces].reshape(-1, 3)
+    sun = np.maximum(normals @ lighting.sun, 0) * sun_visibility(scene, points, faces, lighting)
+    return (lighting.ambient + lighting.sun_strength * sun).astype(np.float32)
 
 
 def render(scene: Scene, shot: Shot, lighting: Lighting | None = None, *, antialias: bool = True) -> Render:
@@ -307,19 +393,14 @@ def _shade(scene: Scene, shot: Shot, xy: np.ndarray, lighting: Lighting, pixel_a
     normals = np.asarray(scene.normals)[face[hit]]
     cosine = np.abs(np.einsum("ij,ij->i", normals, directions[hit]))
     footprint = distance[hit] * pixel_angle / np.sqrt(np.maximum(cosine, 0.05))
-    textures = np.asarray(scene.texture_of)[face[hit]]
-    hit_albedo = np.zeros((len(points), 3), np.float32)
-    for t in np.unique(textures):
-        at = np.flatnonzero(textures == t)
-        texture = scene.textures[t]
-        hit_albedo[at] = texture.sample(texture.uv(points[at]), footprint[at])
+    hit_albedo = scene.albedo(points, face[hit], footprint)
     albedo[hit] = hit_albedo
-    sun = np.maximum(normals @ lighting.sun, 0) * sun_visibility(scene, points, face[hit], lighting)
-    irradiance = (lighting.ambient + lighting.sun_strength * sun).astype(np.float32)
-    colour[hit] = hit_albedo * irradiance[:, None] * lighting.exposure
+    light = irradiance(scene, points, face[hit], lighting)
+    balance = np.asarray(lighting.white_balance, np.float32)
+    colour[hit] = hit_albedo * light[:, None] * lighting.exposure * balance
     sky_dirs = directions[~hit]
     elevation = np.clip(sky_dirs[:, 2], 0, 1)[:, None]
     horizon, zenith = np.array([0.82, 0.87, 0.92], np.float32), np.array([0.42, 0.60, 0.86], np.float32)
-    colour[~hit] = (horizon + (zenith - horizon) * np.sqrt(elevation)) * lighting.exposure
+    colour[~hit] = (horizon + (zenith - horizon) * np.sqrt(elevation)) * lighting.exposure * balance
     depth = np.where(hit, distance / lengths, np.inf)
     return colour, albedo, face, depth

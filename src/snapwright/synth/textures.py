@@ -16,7 +16,10 @@ the holes real photogrammetry has on uniform walls), ``brick`` (running bond wit
 roof tiles with the shadow line of each overlapping row), ``flat_roof`` (gravel), ``window``
 (frame, mullion and transom around glass that reflects a sky gradient), ``door`` (wooden door
 with frame, panels and a handle), ``balcony`` (concrete), ``paving`` (slabs around the
-building), ``grass`` (beyond).
+building), ``grass`` (beyond); on the occluders in front of the facades
+(:mod:`snapwright.synth.occluders`): ``bark`` (tree trunks), ``foliage`` (leafy crowns),
+``car`` (paint of a given ``paint`` colour), ``car_glass`` (dark glass with a soft reflection),
+``metal`` (painted poles and street lamps).
 """
 
 from __future__ import annotations
@@ -26,11 +29,13 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
-MATERIALS = ("plaster", "brick", "reveal", "tiles", "flat_roof", "window", "door", "balcony", "paving", "grass")
+MATERIALS = ("plaster", "brick", "reveal", "tiles", "flat_roof", "window", "door", "balcony", "paving", "grass",
+             "bark", "foliage", "car", "car_glass", "metal")
 
 #: the material's size of detail, metres per texel it is baked at
 TEXEL = {"plaster": 0.02, "brick": 0.01, "reveal": 0.01, "tiles": 0.01, "flat_roof": 0.01, "window": 0.005,
-         "door": 0.005, "balcony": 0.01, "paving": 0.02, "grass": 0.05}
+         "door": 0.005, "balcony": 0.01, "paving": 0.02, "grass": 0.05, "bark": 0.01, "foliage": 0.01,
+         "car": 0.01, "car_glass": 0.01, "metal": 0.005}
 
 MAX_TEXELS = 4_000_000   # per texture: a larger region is baked coarser
 
@@ -319,8 +324,45 @@ def _grass(u, v, texel, extent, palette, rng):
     return np.array([0.30, 0.42, 0.18], np.float32) * (1 + lush[..., None])
 
 
+def _bark(u, v, texel, extent, palette, rng):
+    """Brown bark with vertical furrows (noise stretched along v)."""
+    rows, columns = v.shape[0], u.shape[1]
+    furrows = 0.18 * _noise(rows, columns, texel, (0.02, 0.25), rng) + 0.06 * _noise(rows, columns, texel, 0.05, rng)
+    return np.array([0.30, 0.23, 0.17], np.float32) * (1 + furrows[..., None])
+
+
+def _foliage(u, v, texel, extent, palette, rng):
+    """Leaves: blotches of light and dark green at leaf and twig scale, dark gaps between them."""
+    rows, columns = v.shape[0], u.shape[1]
+    leaves = _noise(rows, columns, texel, 0.06, rng) + 0.5 * _noise(rows, columns, texel, 0.02, rng)
+    lit = np.clip(0.5 + 0.35 * leaves, 0, 1)
+    dark, light = np.array([0.07, 0.15, 0.05], np.float32), np.array([0.30, 0.46, 0.16], np.float32)
+    return _mix(dark, light, lit) * (1 + 0.08 * _noise(rows, columns, texel, 0.5, rng)[..., None])
+
+
+def _car(u, v, texel, extent, palette, rng, paint=(0.55, 0.08, 0.07)):
+    """Car paint: one colour with a faint orange-peel noise."""
+    rows, columns = v.shape[0], u.shape[1]
+    return np.asarray(paint, np.float32) * (1 + 0.03 * _noise(rows, columns, texel, 0.2, rng)[..., None])
+
+
+def _car_glass(u, v, texel, extent, palette, rng):
+    """Tinted car glass, lighter towards its top edge (the sky it reflects)."""
+    rows, columns = v.shape[0], u.shape[1]
+    height = np.clip((v - extent[1]) / max(extent[3] - extent[1], 1e-6), 0, 1)
+    glass = np.array([0.08, 0.10, 0.13], np.float32) + np.array([0.10, 0.12, 0.14], np.float32) * height[..., None]
+    return glass * (1 + 0.03 * _noise(rows, columns, texel, 0.3, rng)[..., None])
+
+
+def _metal(u, v, texel, extent, palette, rng):
+    """Painted grey metal of poles and street lamps."""
+    rows, columns = v.shape[0], u.shape[1]
+    return np.array([0.36, 0.38, 0.37], np.float32) * (1 + 0.04 * _noise(rows, columns, texel, 0.1, rng)[..., None])
+
+
 _BAKERS = {"plaster": _plaster, "brick": _brick, "reveal": _reveal, "tiles": _tiles, "flat_roof": _flat_roof,
-           "window": _window, "door": _door, "balcony": _balcony, "paving": _paving, "grass": _grass}
+           "window": _window, "door": _door, "balcony": _balcony, "paving": _paving, "grass": _grass,
+           "bark": _bark, "foliage": _foliage, "car": _car, "car_glass": _car_glass, "metal": _metal}
 
 
 def bake(material: str, normal: np.ndarray, offset: float, u_axis: np.ndarray, v_axis: np.ndarray,
