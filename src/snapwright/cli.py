@@ -29,12 +29,14 @@ def _synth(args: argparse.Namespace) -> None:
     from snapwright.synth import ScanSettings, make_building, simulate_scan
 
     photo_options = {"--width": args.width, "--height": args.height, "--fov": args.fov,
-                     "--pixel-noise": args.pixel_noise, "--exposure": args.exposure, "--max-points": args.max_points}
+                     "--pixel-noise": args.pixel_noise, "--exposure": args.exposure, "--max-points": args.max_points,
+                     "--occluders": args.occluders, "--white-balance": args.white_balance}
     if args.photos is not None:
         return _synth_photos(args, photo_options)
     given = [name for name, value in photo_options.items() if value is not None]
-    if given or args.no_distortion:
-        raise SnapwrightError("applies to photos only; add --photos N", given[0] if given else "--no-distortion")
+    given += [name for name, on in (("--no-distortion", args.no_distortion), ("--sun-shadows", args.sun_shadows)) if on]
+    if given:
+        raise SnapwrightError("applies to photos only; add --photos N", given[0])
     settings = ScanSettings(density=args.density, noise=args.noise, holes=args.holes, outliers=args.outliers,
                             scanners=args.scanners, seed=args.seed, normals=not args.no_normals)
     settings.check()
@@ -55,9 +57,11 @@ def _synth_photos(args: argparse.Namespace, options: dict) -> None:
     from snapwright.synth.photos import PhotoSettings, synthesize_network
 
     fields = {"--width": "width", "--height": "height", "--fov": "fov", "--pixel-noise": "noise",
-              "--exposure": "exposure", "--max-points": "max_points"}
+              "--exposure": "exposure", "--max-points": "max_points", "--occluders": "occluders",
+              "--white-balance": "white_balance"}
     chosen = {fields[option]: value for option, value in options.items() if value is not None}
-    settings = PhotoSettings(photos=args.photos, seed=args.seed, distortion=not args.no_distortion, **chosen)
+    settings = PhotoSettings(photos=args.photos, seed=args.seed, distortion=not args.no_distortion,
+                             sun_shadows=args.sun_shadows, **chosen)
     settings.check()
     if Path(args.output).exists() and not Path(args.output).is_dir():
         raise SnapwrightError("is a file; --photos writes a folder (images/, sparse/, synth.json)", args.output)
@@ -277,6 +281,48 @@ def _serve(args: argparse.Namespace) -> None:
     uvicorn.run(app, host=args.host, port=args.port, log_level="warning")
 
 
+TEXTURE_OPTIONS = {"texels_per_metre": "--texels-per-metre", "polygons": "--polygons", "shadows": "--no-shadows"}
+
+
+def _texture(args: argparse.Namespace) -> None:
+    from snapwright.io.progress import progress_bar
+    from snapwright.model.ops import EditError
+    from snapwright.model.project import Project
+
+    project = Project.open(args.project)
+    try:
+        request = {"op": "texture_polygons", "texels_per_metre": args.texels_per_metre}
+        if args.polygons:
+            request["polygons"] = args.polygons
+        if args.no_shadows:
+            request["shadows"] = False
+        with progress_bar(100, "texturing", enabled=sys.stderr.isatty(), unit="%") as bar:
+            done = [0.0]
+
+            def advance(stage: str, fraction: float) -> None:
+                bar.update(max(0.0, 100 * fraction - done[0]))
+                done[0] = max(done[0], 100 * fraction)
+                if hasattr(bar, "set_postfix_str"):
+                    bar.set_postfix_str(stage)
+
+            try:
+                result = project.apply(request, progress=advance)
+            except EditError as error:   # name the command line's option, not the op's argument
+                raise SnapwrightError(error.reason, TEXTURE_OPTIONS.get(error.source, error.source)) from None
+        model = project.model
+        asked = args.polygons or sorted(model.polygons)
+        made = [pid for pid in result["changed"].get("texture", []) if pid in model.textures]
+        texels = sum(model.textures[p]["width"] * model.textures[p]["height"] for p in made)
+        shots = sorted({s for p in made for s in model.textures[p]["sources"]})
+        unseen = [p for p in asked if p not in model.textures]
+        print(f"{args.project}: {len(made)} of {len(asked)} polygons textured ({texels:,} texels at "
+              f"{args.texels_per_metre:g} per metre) from {len(shots)} photos in {result['seconds']:.1f} s"
+              + (f"; no photo sees polygons {', '.join(map(str, unseen[:10]))}{' ...' if len(unseen) > 10 else ''}"
+                 if unseen else ""))
+    finally:
+        project.close()
+
+
 def _demo(args: argparse.Namespace) -> None:
     from snapwright.demo import run_demo
 
@@ -338,8 +384,14 @@ def build_parser() -> argparse.ArgumentParser:
                         help="an ideal PINHOLE camera instead of OPENCV with mild lens distortion")
     photos.add_argument("--pixel-noise", type=float, help="standard deviation of the observations in pixels "
                         "(default 0.3)")
-    photos.add_argument("--exposure", type=float, help="per-photo exposure gain uniform in [1 - E, 1 + E] "
-                        "(default 0.1)")
+    photos.add_argument("--exposure", type=float, help="per-photo exposure gain uniform in [1 - E, 1 + E], "
+                        "scaled down together where the brightest photo would saturate (default 0.1)")
+    photos.add_argument("--white-balance", type=float, metavar="W", help="per-photo gain of each colour channel "
+                        "uniform in [1 - W, 1 + W], at most 0.5 (default 0: none)")
+    photos.add_argument("--occluders", type=int, metavar="K", help="K trees, parked cars and street lamps "
+                        "between the photographer's path and the facades, at most 30 (default 0)")
+    photos.add_argument("--sun-shadows", action="store_true", help="a seeded sun (site and time in synth.json) "
+                        "25-60 degrees high, facing the front facade, with cast shadows")
     photos.add_argument("--max-points", type=int, help="at most this many sparse points (default 5000)")
     synth.set_defaults(run=_synth)
 
@@ -436,6 +488,17 @@ def build_parser() -> argparse.ArgumentParser:
     serve.add_argument("--data-root", help="folder clients may reconstruct clouds from (default the project's folder)")
     serve.add_argument("--projects", help="folder new projects are made in (default the project's folder)")
     serve.set_defaults(run=_serve)
+
+    texture = commands.add_parser(
+        "texture", help="texture a photo project's polygons from its photos",
+        description="Per texel the best photo that sees it unoccluded (by viewing angle and distance), seams "
+                    "removed by Poisson blending, the model's cast shadows compensated where the photos' sun "
+                    "directions are known; one undoable edit, saved in the project.")
+    texture.add_argument("project", help="the project file (made from a photo network)")
+    texture.add_argument("--texels-per-metre", type=float, default=200.0, help="texture resolution (default 200)")
+    texture.add_argument("--no-shadows", action="store_true", help="leave cast shadows as photographed")
+    texture.add_argument("--polygons", type=int, nargs="+", metavar="ID", help="only these polygons (default all)")
+    texture.set_defaults(run=_texture)
 
     demo = commands.add_parser("demo", help="run the pipeline on a bundled synthetic building")
     demo.add_argument("-o", "--output", default="demo-output", help="folder for the results (default demo-output)")

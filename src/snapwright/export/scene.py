@@ -3,7 +3,9 @@
 :class:`Building` is made from a project (its matches weld the polygons into one vertex set, so a
 closed model stays closed in every format) or from a model file (coincident corners welded).
 Each :class:`Part` is one polygon: its 3D rings, the welded vertex ids of each ring, and its
-triangles (ear clipping in its plane, holes respected) for formats that need them.
+triangles (ear clipping in its plane, holes respected) for formats that need them. A project's
+textures come along (:class:`PartTexture`), packed into atlases on demand for the formats that
+carry them (OBJ + MTL, glTF).
 """
 
 from __future__ import annotations
@@ -17,6 +19,8 @@ import numpy as np
 from snapwright.errors import SnapwrightError
 from snapwright.geometry import conforming_triangles, newell_normal
 from snapwright.model.plane import Plane
+from snapwright.texture.atlas import Atlases, pack
+from snapwright.texture.grid import TexelGrid
 
 
 @dataclass
@@ -31,20 +35,41 @@ class Part:
 
 
 @dataclass
+class PartTexture:
+    image: np.ndarray                # (H, W, 3) uint8 RGB
+    grid: TexelGrid                  # where its texels lie in the world
+
+
+@dataclass
 class Building:
     name: str
     vertices: np.ndarray             # (V, 3) welded
     parts: list[Part]
     closed: bool                     # every edge shared by exactly two parts
+    textures: dict[int, PartTexture] = field(default_factory=dict)   # by part id; untextured parts have none
 
     def part(self, part_id: int) -> Part:
         return self._by_id[part_id]
 
     def __post_init__(self) -> None:
         self._by_id = {p.id: p for p in self.parts}
+        self._atlases: Atlases | None = None
         for part in self.parts:
             if not len(part.triangles):
                 part.triangles = triangulate_part(self.vertices, part)
+
+    def atlases(self) -> Atlases | None:
+        """The textures packed into atlas images (made once), or None without textures."""
+        if not self.textures:
+            return None
+        if self._atlases is None:
+            self._atlases = pack({k: t.image for k, t in self.textures.items()})
+        return self._atlases
+
+    def uv(self, part: Part, vertex_ids: np.ndarray) -> np.ndarray:
+        """(N, 2) glTF texture coordinates (0..1, v down) of welded vertices on a textured part."""
+        texture = self.textures[part.id]
+        return self.atlases().uv(part.id, texture.grid.to_texels(self.vertices[np.asarray(vertex_ids)]))
 
     def children(self, part_id: int | None) -> list[Part]:
         return [p for p in self.parts if p.parent == part_id]
@@ -92,7 +117,12 @@ def building_of_project(project, name: str | None = None) -> Building:
         if kept:
             parts.append(Part(pid, record["label"], record["parent"], record["side_of"],
                               model.plane(record["plane"]), kept))
-    building = Building(name or Path(project.store.path).stem, welded, parts, project.closed)
+    textures = {}
+    for part in parts:
+        record = model.textures.get(part.id)
+        if record is not None:
+            textures[part.id] = PartTexture(project.textures.get(record["version"])[1], TexelGrid.of_record(record))
+    building = Building(name or Path(project.store.path).stem, welded, parts, project.closed, textures)
     complete_labels(building)
     return building
 

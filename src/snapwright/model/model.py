@@ -15,6 +15,12 @@ Records, by kind:
   ``side_of`` marks a side face extruded from a child polygon.
 - ``segment``: ``{"id", "normal", "offset", "points": count}``: the plane fitted to a point-cloud
   segment, which polygons made from it are held near while snapping.
+- ``texture``: keyed by polygon id: ``{"polygon", "version" (the blob id in the store's textures
+  table), "origin", "u", "v" (3D: texel (i, j) is centred at origin + (i + 0.5) / t u +
+  (j + 0.5) / t v), "texels_per_metre": t, "width", "height", "sources": [shot ids used],
+  "shadows": bool (compensated), after a brush stroke also "unreached" (the stroke's texels its
+  shot could not see)}``: the texture itself is an immutable blob, so undoing a texturing or a
+  brush stroke points the record back at the old blob.
 - ``state``: keyed by name: ``selection`` (``{"kind", "id"}`` or None), ``adjacency`` (matches of
   the last snap, see :mod:`snapwright.model.adjacency`), ``counters`` (next id per kind).
 """
@@ -30,7 +36,7 @@ import shapely
 from snapwright.model.plane import Plane
 from snapwright.model.polygon import PlanarPolygon
 
-KINDS = ("plane", "polygon", "segment", "state")
+KINDS = ("plane", "polygon", "segment", "texture", "state")
 
 
 class Model:
@@ -55,6 +61,10 @@ class Model:
     @property
     def segments(self) -> dict[int, dict]:
         return self.records["segment"]
+
+    @property
+    def textures(self) -> dict[int, dict]:
+        return self.records["texture"]
 
     @property
     def state(self) -> dict[str, Any]:
@@ -119,8 +129,9 @@ class Model:
         planes = [self._plane_json(k) for k in sorted(self.planes)]
         polygons = [self._polygon_json(k) for k in sorted(self.polygons)]
         segments = [{"id": k, **s} for k, s in sorted(self.segments.items())]
+        textures = [record for _, record in sorted(self.textures.items())]
         return {"planes": planes, "polygons": polygons, "segments": segments, "labels": self.labels(),
-                "selection": self.state["selection"], "closed": bool(closed)}
+                "textures": textures, "selection": self.state["selection"], "closed": bool(closed)}
 
     def labels(self) -> dict[str, str]:
         """Every polygon's label (JSON keys: ids as text): its own, else what an export would give it."""

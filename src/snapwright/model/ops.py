@@ -45,6 +45,8 @@ class EditContext:
     fit_plane: Callable | None = None              # (points) -> (normal, offset)
     photos: object | None = None                   # the project's photo.workspace.PhotoWorkspace
     segment_cloud: Callable | None = None          # () -> (SegmentCloud, segment ids) | None
+    textures: object | None = None                 # the project's texture.blobs.TextureBank
+    progress: Callable | None = None               # (stage, fraction) for long edits (texturing)
 
 
 Operation = Callable[[Change, dict, EditContext], set]
@@ -166,14 +168,21 @@ def new_plane(change: Change, normal: np.ndarray, offset: float, segment: int = 
 
 
 def remove_polygon(change: Change, pid: int) -> None:
-    """The polygon, its side faces, and its children's link to it."""
+    """The polygon, its side faces (with their textures), and its children's link to it."""
     model = change.model
     for other, record in list(model.polygons.items()):
         if record["side_of"] == pid:
             change.put("polygon", other, None)
+            _drop_texture(change, other)
         elif record["parent"] == pid:
             change.put("polygon", other, {**record, "parent": None})
     change.put("polygon", pid, None)
+    _drop_texture(change, pid)
+
+
+def _drop_texture(change: Change, pid: int) -> None:
+    if pid in change.model.textures:
+        change.put("texture", pid, None)
 
 
 # -- operations --------------------------------------------------------------------------------
@@ -634,3 +643,144 @@ def check_polygons(change: Change, scale: float) -> None:
         if any(len(r) < 3 for r in _rings(record)):
             raise EditError(f"polygon {pid} would have a ring with fewer than 3 vertices", "polygon")
         _region(shapely.Polygon(record["outer"], record["holes"]), f"polygon {pid}", scale)
+
+
+# -- textures (thesis 6.6.2) -------------------------------------------------------------------
+TEXTURE_MEMORY = 3 * 1024 ** 3      # bytes texturing may hold at once (see texture.texturing)
+
+
+def _photos_for_textures(context: EditContext, source: str):
+    if context.photos is None:
+        raise EditError("the project has no photo network to take textures from", source)
+    if context.textures is None:
+        raise EditError("the project cannot store textures", source)
+    return context.photos
+
+
+def _texture_setup(model: Model, photos) -> tuple[list, dict]:
+    """The model's polygons as occluders and the network's shots as views."""
+    from snapwright.texture.texturing import View
+    from snapwright.texture.visibility import Occluders
+
+    occluders = Occluders([(pid, model.rings_3d(pid)) for pid in sorted(model.polygons)])
+    originals = photos.cache.network.shots
+    views = {sid: View.of(shot, originals[sid]) for sid, shot in photos.shots.items()}
+    return occluders, views
+
+
+def _surface(model: Model, pid: int):
+    from snapwright.texture.texturing import Surface
+
+    plane = model.plane(model.polygons[pid]["plane"])
+    return Surface(pid, model.rings_3d(pid), (plane.normal, float(plane.offset)))
+
+
+def _store_texture(change: Change, context: EditContext, pid: int, result, shadows: bool, **extra) -> None:
+    used = sorted(int(s) for s in np.unique(result.mask[result.mask >= 0]))
+    blob = context.textures.put(pid, result.image, result.mask,
+                                {"seen": result.sources, "stats": result.stats, "shadows": shadows})
+    change.put("texture", pid, {"polygon": pid, "version": blob, **result.grid.fields(), "sources": used,
+                                "shadows": shadows, **extra})
+
+
+@operation
+def texture_polygons(change: Change, args: dict, context: EditContext) -> set:
+    """Texture ``polygons`` (ids; omitted: all) from the photos at ``texels_per_metre`` (default
+    200): per texel the best shot that sees it, Poisson-blended; ``shadows`` (default: where the
+    photos' sun directions are known) compensates the model's cast shadows. A polygon no photo
+    sees gets no texture (and loses an old one)."""
+    from snapwright.texture.grid import TexelGrid, check_texels_per_metre
+    from snapwright.texture.sun import sun_directions
+    from snapwright.texture.texturing import estimated_bytes, texture_surfaces
+
+    photos = _photos_for_textures(context, "polygons")
+    model = change.model
+    given = args.get("polygons")
+    if given is None:
+        ids = sorted(model.polygons)
+    elif not isinstance(given, list) or not given:
+        raise EditError("must list polygon ids (or be left out for all)", "polygons")
+    else:
+        ids = sorted({_polygon(model, {"polygons": i}, "polygons") for i in given})
+    if not ids:
+        raise EditError("the model has no polygons to texture", "polygons")
+    try:
+        t = check_texels_per_metre(args.get("texels_per_metre", 200))
+    except SnapwrightError as error:
+        raise EditError(error.reason, "texels_per_metre") from None
+    suns = sun_directions(photos.cache.network)
+    shadows = args.get("shadows", bool(suns))
+    if not isinstance(shadows, bool):
+        raise EditError(f"must be true or false, got {shadows!r}", "shadows")
+    if shadows and not suns:
+        raise EditError("needs the photos' sun directions, and the network gives none", "shadows")
+    surfaces = [_surface(model, pid) for pid in ids]
+    grids = [TexelGrid.of_polygon(s.rings, model.plane(model.polygons[s.polygon]["plane"]), t) for s in surfaces]
+    needed = estimated_bytes(grids)
+    if needed > TEXTURE_MEMORY:
+        raise EditError(f"{t:g} texels per metre needs about {needed / 1024 ** 3:.1f} GB for these "
+                        f"{sum(g.size for g in grids):,} texels (at most {TEXTURE_MEMORY / 1024 ** 3:.0f} GB); "
+                        "choose fewer texels per metre or fewer polygons", "texels_per_metre")
+    occluders, views = _texture_setup(model, photos)
+    results = texture_surfaces(surfaces, occluders, views, t, suns=suns if shadows else None,
+                               progress=context.progress)
+    for pid in ids:
+        if pid in results:
+            _store_texture(change, context, pid, results[pid], shadows)
+        elif pid in model.textures:
+            change.put("texture", pid, None)      # no photo sees it now: an old texture would be stale
+    return set()
+
+
+@operation
+def brush_texture(change: Change, args: dict, context: EditContext) -> set:
+    """Repaint the texture of ``polygon`` under a stroke from ``shot``: ``points`` [[x, y, z], ...]
+    (world, on or near the polygon's plane), ``radius`` in metres; texels the shot cannot see keep
+    their source (counted in the record's ``unreached``). The texture is blended again."""
+    from snapwright.texture.blobs import decode_mask
+    from snapwright.texture.brush import repaint, stroke_texels
+    from snapwright.texture.grid import TexelGrid
+    from snapwright.texture.sun import sun_directions
+    from snapwright.texture.texturing import texture_surfaces
+    from snapwright.texture.visibility import seen_by
+
+    photos = _photos_for_textures(context, "polygon")
+    model = change.model
+    pid = _polygon(model, args)
+    record = model.textures.get(pid)
+    if record is None:
+        raise EditError(f"polygon {pid} has no texture yet: texture it first", "polygon", status=409)
+    shot = _shot(photos, args, "shot")
+    value = _arg(args, "points")
+    try:
+        points = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise EditError("must be a list of [x, y, z] points", "points") from None
+    if points.ndim != 2 or points.shape[1] != 3 or not len(points) or not np.all(np.isfinite(points)):
+        raise EditError("must be a non-empty list of [x, y, z] points with finite coordinates", "points")
+    radius = args.get("radius")
+    if isinstance(radius, bool) or not isinstance(radius, (int, float)) or not np.isfinite(radius) or radius <= 0:
+        raise EditError(f"must be a positive number of metres, got {radius!r}", "radius")
+    surface = _surface(model, pid)
+    grid = TexelGrid.of_record(record)
+    normal, offset = surface.plane
+    if abs(float(normal @ grid.origin) - offset) > 0.5 / grid.texels_per_metre or abs(normal @ grid.u) > 1e-6 \
+            or abs(normal @ grid.v) > 1e-6:
+        raise EditError(f"polygon {pid} has moved since it was textured: texture it again", "polygon", status=409)
+    try:
+        stroke = stroke_texels(grid, surface.plane, points, float(radius)) & grid.inside(surface.rings)
+    except SnapwrightError as error:
+        raise EditError(error.reason, "points") from None
+    if not stroke.any():
+        raise EditError(f"misses polygon {pid}", "points")
+    occluders, views = _texture_setup(model, photos)
+    seen = seen_by(grid, surface.plane, shot, occluders, pid, views[shot.id].margin)
+    if seen is None or not (seen & stroke).any():
+        raise EditError(f"shot {shot.id} sees none of the stroke on polygon {pid}", "shot")
+    mask = decode_mask(context.textures.raw(record["version"])[2])
+    mask, _, unreached = repaint(mask, stroke, seen, shot.id)
+    suns = sun_directions(photos.cache.network) if record.get("shadows") else None
+    results = texture_surfaces([surface], occluders, views, grid.texels_per_metre, suns=suns,
+                               masks={pid: (grid, mask)}, progress=context.progress)
+    _store_texture(change, context, pid, results[pid], bool(record.get("shadows")), unreached=unreached)
+    return set()

@@ -26,6 +26,7 @@ from snapwright.model.ops import OPERATIONS, EditContext, EditError, check_polyg
 from snapwright.model.store import Store
 from snapwright.snap.close import weld_soup
 from snapwright.snap.snapping import search_and_prune
+from snapwright.texture.blobs import TextureBank
 
 Progress = Callable[[str, float], None]
 COINCIDENT = 1e-4   # x r_max: corners this close are one corner of a welded model
@@ -41,6 +42,7 @@ class Project:
         self._cloud: dict[str, np.ndarray | None] | None = None
         self._closed = closed(self.model)
         self._photos = None      # the PhotoWorkspace once asked for; False: the project has no network
+        self.textures = TextureBank(store)
 
     # -- opening and creating ------------------------------------------------------------------
     @classmethod
@@ -80,10 +82,12 @@ class Project:
 
     @classmethod
     def from_polygons(cls, path: str | os.PathLike, polygons: list[PlanarPolygon],
-                      r_max: float | None = None) -> "Project":
+                      r_max: float | None = None, network=None) -> "Project":
         """A project holding a model made elsewhere (no cloud): each polygon on a plane of its own.
 
-        ``r_max``, the largest gap snapping closes, defaults to 2% of the model's diagonal.
+        ``r_max``, the largest gap snapping closes, defaults to 2% of the model's diagonal;
+        ``network``, a :class:`snapwright.photo.cache.NetworkCache`, is kept beside the model (its
+        photos texture it).
         """
         if not polygons:
             raise SnapwrightError("a model needs at least one polygon", path)
@@ -96,6 +100,8 @@ class Project:
         def fill(store: Store) -> None:
             store.set_meta("snap", _snap_meta(r_max, diagonal))
             _write_model(store, _initial_model([], polygons, r_max, search=True), {"polygons": len(polygons)}, 0.0)
+            if network is not None:
+                network.write(store)
         return cls._new(path, fill)
 
     @classmethod
@@ -151,6 +157,20 @@ class Project:
             self._photos = False if cache is None else PhotoWorkspace(cache)
         return self._photos or None
 
+    def texture(self, polygon: int, version: int | None = None) -> tuple[dict, tuple[int, bytes, bytes, dict]]:
+        """Polygon ``polygon``'s texture record and the raw blob (polygon, PNG, .npy mask, meta) of
+        its current version or, given ``version``, of that one (an older version, for caches)."""
+        record = self.model.textures.get(polygon)
+        if record is None:
+            raise EditError(f"polygon {polygon} has no texture", "polygon", status=404)
+        try:
+            blob = self.textures.raw(record["version"] if version is None else version)
+        except SnapwrightError:
+            raise EditError(f"there is no texture version {version}", "version", status=404) from None
+        if blob[0] != polygon:
+            raise EditError(f"texture version {version} is not polygon {polygon}'s", "version", status=404)
+        return record, blob
+
     def segment_cloud(self):
         """The cloud grouped by the model's segments for scoring sketches on photos, with the model's
         segment id of each group; None without a network, a cloud or segments."""
@@ -170,10 +190,11 @@ class Project:
             self.store.add_log(time.time(), "settings", {"snapping": bool(on)}, 0.0)
 
     # -- edits ---------------------------------------------------------------------------------
-    def apply(self, request: dict) -> dict:
+    def apply(self, request: dict, progress: Progress | None = None) -> dict:
         """Apply one operation ``{"op": NAME, ...arguments}``; returns {"seq", "changed", "seconds"}.
 
-        ``"snap": false`` in the request skips snapping for this edit alone.
+        ``"snap": false`` in the request skips snapping for this edit alone; ``progress(stage,
+        fraction)`` hears from long operations (texturing).
         """
         if not isinstance(request, dict):
             raise EditError("must be a JSON object with an \"op\"", "request")
@@ -188,6 +209,7 @@ class Project:
             started, clock = time.time(), time.perf_counter()
             change = Change(self.model)
             context = self._context()
+            context.progress = progress
             try:
                 touched = OPERATIONS[name](change, args, context)
                 check_polygons(change, context.scale)
@@ -197,17 +219,21 @@ class Project:
                     closed_now = snap_after_edit(change, around, snap_settings(self.store.meta("snap")), snap)
             except BaseException:
                 change.rollback()
+                self.textures.discard()
                 raise
             diff = change.diff()
             seconds = time.perf_counter() - clock
             try:
                 with self.store.transaction():
+                    self.textures.write()
                     self._write(diff, forward=True)
                     seq = self.store.add_op(name, args, diff, started, seconds)
                     self.store.add_log(started, "op", {"op": name, "seq": seq, **_brief(args)}, seconds)
             except BaseException:
                 apply_diff(self.model, diff, forward=False)
                 raise
+            finally:
+                self.textures.discard()
             self._relabel(diff, forward=True)
             self._closed = closed_now
             return {"seq": seq, "op": name, "changed": _changed_ids(diff), "seconds": seconds}
@@ -275,7 +301,8 @@ class Project:
     # -- internals -------------------------------------------------------------------------------
     def _context(self) -> EditContext:
         snap = self.store.meta("snap")
-        context = EditContext(scale=float(snap["r_max"]), photos=self.photos(), segment_cloud=self.segment_cloud)
+        context = EditContext(scale=float(snap["r_max"]), photos=self.photos(), segment_cloud=self.segment_cloud,
+                              textures=self.textures)
         polygonize = self.store.meta("polygonize")
         if polygonize and (self.store.array("points") is not None or self.store.meta("cloud_path")):
             from snapwright.recon.pipeline import PolygonizeSettings, segment_polygons

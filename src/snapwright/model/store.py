@@ -12,6 +12,10 @@ Tables:
 - ``ops(seq, name, args, diff, status, at, seconds)``: every edit with its before/after records;
   status ``done`` (on the undo stack), ``undone`` (on the redo stack) or ``discarded`` (undone,
   then replaced by a new edit; kept as history).
+- ``textures(id, polygon, image, mask, meta)``: texture blobs, never changed once written: the
+  texture as PNG (8-bit RGB), its source mask as .npy (int16 shot id per texel, -1: none) and a
+  JSON meta (the shots that see the polygon, best first; blending figures). The model's
+  ``texture`` records point at them by id, so undo needs no copy of a texture.
 - ``log(id, at, action, detail, seconds)``: the interaction log: what was done, when (Unix
   seconds), how long it took.
 
@@ -41,9 +45,13 @@ CREATE TABLE IF NOT EXISTS ops(seq INTEGER PRIMARY KEY AUTOINCREMENT, name TEXT 
     diff TEXT NOT NULL, status TEXT NOT NULL CHECK(status IN ('done', 'undone', 'discarded')),
     at REAL NOT NULL, seconds REAL NOT NULL);
 CREATE INDEX IF NOT EXISTS ops_status ON ops(status, seq);
+CREATE TABLE IF NOT EXISTS textures(id INTEGER PRIMARY KEY, polygon INTEGER NOT NULL, image BLOB NOT NULL,
+    mask BLOB NOT NULL, meta TEXT NOT NULL);
 CREATE TABLE IF NOT EXISTS log(id INTEGER PRIMARY KEY AUTOINCREMENT, at REAL NOT NULL, action TEXT NOT NULL,
     detail TEXT NOT NULL, seconds REAL NOT NULL);
 """
+
+TEXTURES = SCHEMA[SCHEMA.index("CREATE TABLE IF NOT EXISTS textures"):SCHEMA.index("CREATE TABLE IF NOT EXISTS log")]
 
 
 class Store:
@@ -70,6 +78,8 @@ class Store:
             elif self.meta("version") != VERSION:
                 raise SnapwrightError(f"is a version {self.meta('version')} project; this Snapwright reads {VERSION}",
                                       self.path)
+            else:
+                self.db.executescript(TEXTURES)   # projects made before textures existed gain the table
         except sqlite3.DatabaseError as exc:
             raise SnapwrightError(f"is not a readable project database ({exc})", self.path) from None
 
@@ -121,6 +131,20 @@ class Store:
         for kind in KINDS:
             for key, record in model.records[kind].items():
                 self.put_record(kind, key, record)
+
+    # -- texture blobs -------------------------------------------------------------------------
+    def next_texture_id(self) -> int:
+        row = self.db.execute("SELECT MAX(id) FROM textures").fetchone()
+        return 1 if row[0] is None else int(row[0]) + 1
+
+    def put_texture(self, blob_id: int, polygon: int, image: bytes, mask: bytes, meta: dict) -> None:
+        self.db.execute("INSERT INTO textures(id, polygon, image, mask, meta) VALUES (?, ?, ?, ?, ?)",
+                        (blob_id, polygon, image, mask, json.dumps(meta)))
+
+    def texture(self, blob_id: int) -> tuple[int, bytes, bytes, dict] | None:
+        """(polygon, PNG bytes, mask .npy bytes, meta) of texture blob ``blob_id``, or None."""
+        row = self.db.execute("SELECT polygon, image, mask, meta FROM textures WHERE id = ?", (blob_id,)).fetchone()
+        return None if row is None else (int(row[0]), bytes(row[1]), bytes(row[2]), json.loads(row[3]))
 
     # -- history and log -----------------------------------------------------------------------
     def add_op(self, name: str, args: dict, diff: dict, at: float, seconds: float) -> int:
