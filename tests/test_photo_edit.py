@@ -1,6 +1,8 @@
 """Modelling on photos in a project: the `sketch_on_shot` edit (single shot on the best segment's
-plane or a given plane, multi-shot DLT), undo / redo, its refusals, and the server's shot routes,
-on a project made from a synthetic photo network of a gable house (320 x 240, 14 photos)."""
+plane or a given plane, multi-shot DLT), undo / redo, its refusals, the server's shot routes (with
+the multi-shot guidance and the suggestions in further shots) and where a polygon is put in 3D to
+be suggested elsewhere, on a project made from a synthetic photo network of a gable house
+(320 x 240, 14 photos)."""
 
 from __future__ import annotations
 
@@ -12,6 +14,7 @@ import pytest
 from fastapi.testclient import TestClient
 
 from network_project import front_window, network_project
+from snapwright.geometry import newell_normal
 from snapwright.model.ops import EditError
 from snapwright.model.project import Project
 from snapwright.server.app import create_app
@@ -181,3 +184,120 @@ def test_shot_routes(project, window, made):
         assert missing.status_code == 404 and name in missing.json()["detail"]
     finally:
         moved.rename(folder / name)
+
+
+def sightings(project: Project, ring: np.ndarray, margin: float = 4.0) -> dict[int, np.ndarray]:
+    """The shots that see ``ring`` whole and from its front: their pixels of it."""
+    normal = newell_normal(ring)
+    out = {}
+    for sid, shot in project.photos().shots.items():
+        pixels, depth = shot.project(ring)
+        inside = np.all((pixels > margin) & (pixels < [shot.camera.width - margin, shot.camera.height - margin]))
+        towards = shot.center - ring.mean(axis=0)
+        if np.all(depth > 0) and inside and normal @ towards > 0.3 * np.linalg.norm(towards):
+            out[sid] = pixels
+    return out
+
+
+def test_multi_shot_guidance_and_suggestion_routes(project, window):
+    """POST /api/shots/{id}/planes with further views: red in one shot (no segment passes a high
+    threshold), yellow in two, green in three, with the DLT corners; green on an existing polygon's
+    plane; POST /api/shots/{id}/suggest:
+    the window's placement in further shots, from its segment's plane or from two placements, the
+    top suggestion on the window."""
+    client = TestClient(create_app(project.store.path))
+    seen = sightings(project, window.corners)
+    others = [sid for sid in seen if sid != window.shot]
+    assert len(others) >= 2
+    first = {"points": window.pixels.tolist(), "threshold": 0.99}
+    views = [{"shot": sid, "points": seen[sid].tolist()} for sid in others[:2]]
+    colours = []
+    for count in range(3):
+        reply = client.post(f"/api/shots/{window.shot}/planes", json={**first, "views": views[:count]}).json()
+        colours.append(reply["guidance"]["colour"])
+        assert reply["shots"] == count + 1
+    assert colours == ["red", "yellow", "green"]
+    corners = np.array(reply["triangulated"]["corners"])
+    assert worst(corners, window.corners) < 0.005 * window.diagonal and reply["triangulated"]["residual_px"] < 0.5
+    # on an existing polygon's plane (6.4.3): green in one shot
+    plane = next(iter(project.model.planes))
+    reply = client.post(f"/api/shots/{window.shot}/planes", json={**first, "plane": plane}).json()
+    assert reply["guidance"]["colour"] == "green" and "existing polygon" in reply["guidance"]["reason"]
+    missing = client.post(f"/api/shots/{window.shot}/planes", json={**first, "plane": 10_000})
+    assert missing.status_code == 404 and missing.json()["detail"] == "plane: no plane with id 10000"
+
+    # suggestions between the two other shots, which see the window about as large (colour bands of
+    # alike widths): on the best segment's plane from one placement, then by DLT from two; the
+    # projection of the provisional corners and the top suggestion land on the window, and the
+    # suggestions are the workspace's
+    planes = client.post(f"/api/shots/{window.shot}/planes", json={"points": window.pixels.tolist()}).json()
+    segment = planes["candidates"][0]["segment"]
+    record = project.model.segments[segment]
+    source, target = sorted(others[:2], key=lambda sid: -np.ptp(seen[sid][:, 0]))
+    placed = [{"shot": source, "points": seen[source].tolist()}]
+    photos, cloud = project.photos(), project.segment_cloud()
+    for body in ({"views": placed, "segment": segment},
+                 {"views": placed + [{"shot": window.shot, "points": first["points"]}]}):
+        reply = client.post(f"/api/shots/{target}/suggest", json=body).json()
+        assert np.hypot(*(np.array(reply["projection"]) - seen[target]).T).max() < 0.5
+        assert reply["suggestions"], body
+        top = np.array(reply["suggestions"][0]["corners"])
+        assert np.hypot(*(top - seen[target]).T).max() < 3.0
+        plane = np.array([*record["normal"], record["offset"]]) if "segment" in body else None
+        expected, _ = photos.suggest(target, [(v["shot"], np.array(v["points"])) for v in body["views"]], plane, cloud)
+        assert [s["corners"] for s in reply["suggestions"]] == [e.corners.tolist() for e in expected]
+        scores = [s["score"] for s in reply["suggestions"]]
+        assert scores == sorted(scores, reverse=True)
+
+    at_window = [{"shot": window.shot, "points": window.pixels.tolist()}]
+    bad = [(999, {"views": at_window}, 404, "shot: no shot with id 999"),
+           (others[0], {"views": []}, 422, "views: give the polygon"),
+           (others[0], {"views": [{"shot": others[0], "points": window.pixels.tolist()}]}, 422, "already placed"),
+           (others[0], {"views": at_window + [{"shot": others[1], "points": window.pixels[:3].tolist()}]}, 422,
+            "views[1].points: has 3 corners"),
+           (others[0], {"views": at_window + [{"shot": 999, "points": window.pixels.tolist()}]}, 422,
+            "views[1].shot: no shot with id 999"),
+           (others[0], {"views": [{"shot": window.shot, "points": "corners"}]}, 422, "views[0].points"),
+           (others[0], {"views": [{"points": window.pixels.tolist()}]}, 422, "views[0]: give"),
+           (others[0], {"views": at_window, "plane": 10_000}, 404, "plane: no plane with id 10000"),
+           (others[0], {"views": at_window, "segment": 10_000}, 404, "segment: no segment with id 10000")]
+    for target, body, status, words in bad:
+        reply = client.post(f"/api/shots/{target}/suggest", json=body)
+        assert reply.status_code == status and words in reply.json()["detail"], (body, reply.json())
+    reply = client.post(f"/api/shots/{window.shot}/planes", json={"points": window.pixels.tolist(), "views": at_window})
+    assert reply.status_code == 422 and reply.json()["detail"] == f"views[0].shot: shot {window.shot} is given twice"
+
+
+def test_provisional_corners_for_suggestions(project, window):
+    """Where a polygon is put in 3D to be projected into further shots: on a given plane; by DLT
+    from two placements; without either, on the plane of the segment around it in the cloud (the
+    window's wall), or without a cloud on a plane facing the shot at the depth of the near points
+    around it."""
+    from snapwright.errors import SnapwrightError
+    from snapwright.photo.workspace import surrounding_plane
+
+    photos, cloud = project.photos(), project.segment_cloud()
+    shot = photos.shots[window.shot]
+    placed = [(window.shot, window.pixels)]
+    wall = np.array([0.0, -1.0, 0.0, 0.0])
+    corners, on_plane = photos.provisional(placed, wall)
+    assert on_plane and np.abs(corners @ wall[:3] - wall[3]).max() < 1e-9
+    other = next(sid for sid, pixels in sightings(project, window.corners).items() if sid != window.shot)
+    corners, on_plane = photos.provisional(placed + [(other, photos.shots[other].project(window.corners)[0])])
+    assert on_plane and worst(corners, window.corners) < 0.005 * window.diagonal
+
+    around = surrounding_plane(shot, window.pixels, cloud[0])
+    assert around is not None and around[:3] @ shot.center - around[3] > 0        # it faces the shot
+    corners, on_plane = photos.provisional(placed, cloud=cloud)
+    assert on_plane and np.abs(corners @ around[:3] - around[3]).max() < 1e-9
+    assert worst(corners, window.corners) < 0.01 * window.diagonal                 # the wall, or the pane
+
+    corners, on_plane = photos.provisional(placed)
+    depths = (corners - shot.center) @ shot.direction
+    assert not on_plane and np.ptp(depths) < 1e-9
+    true_depth = float(np.mean((window.corners - shot.center) @ shot.direction))
+    assert abs(depths[0] - true_depth) < 0.25 * true_depth
+
+    with pytest.raises(SnapwrightError, match="no shot with id 999") as caught:
+        photos.provisional([(999, window.pixels)])
+    assert caught.value.source == "views[0].shot"

@@ -30,10 +30,10 @@ with :func:`prepare_segment_cloud` when scoring many sketches.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import cv2
 import numpy as np
-import shapely
 from scipy.spatial import cKDTree
 
 from snapwright.errors import SnapwrightError
@@ -78,6 +78,18 @@ class SegmentCloud:
     @property
     def count(self) -> int:
         return len(self.sizes)
+
+    @cached_property
+    def centre(self) -> np.ndarray:
+        """(3,) the points' mean: :attr:`columns` are relative to it."""
+        return self.points.mean(axis=0) if len(self.points) else np.zeros(3)
+
+    @cached_property
+    def columns(self) -> np.ndarray:
+        """(3, M) float32 rows of the points' x, y and z relative to :attr:`centre`, contiguous:
+        projecting them is three passes over contiguous rows of half the bytes (relative to the
+        centre float32 keeps well under a millimetre over a kilometre)."""
+        return np.ascontiguousarray((self.points - self.centre).T, dtype=np.float32)
 
 
 def prepare_segment_cloud(points: np.ndarray, labels: np.ndarray, planes) -> SegmentCloud:
@@ -179,33 +191,31 @@ def score_segments(shot: Shot, polygon: np.ndarray, cloud: SegmentCloud | tuple,
         starts, sizes = cloud.starts[live], cloud.sizes[live]
         owner = np.repeat(np.arange(len(live)), sizes)
         if int(sizes.sum()) == len(cloud.points):                # nothing culled: no gather
-            pixels, depth = _project(shot, cloud.points)
+            pixels, depth = _project(shot, cloud.columns, cloud.centre)
         else:
             index = np.repeat(starts - np.cumsum(np.concatenate([[0], sizes[:-1]])), sizes) + np.arange(int(sizes.sum()))
-            pixels, depth = _project(shot, cloud.points[index])
+            pixels, depth = _project(shot, cloud.columns[:, index], cloud.centre)
         focal = float(np.mean(np.diag(shot.camera.K)[:2]))
+        spacing = cloud.spacing.astype(np.float32)[live][owner]
+        low, high = low.astype(np.float32), high.astype(np.float32)      # float32 arithmetic from here
+        # from here on only the points whose splat can reach the polygon's box (in front of the camera)
         with np.errstate(divide="ignore", invalid="ignore"):
-            radius = focal * cloud.spacing[live][owner] / depth                     # splat radius in pixels
-        front = depth > 0
-        pad_px = np.where(front, radius, 0.0)
-        reach = front & (pixels[:, 0] >= low[0] - pad_px) & (pixels[:, 0] <= high[0] + pad_px) & \
-            (pixels[:, 1] >= low[1] - pad_px) & (pixels[:, 1] <= high[1] + pad_px)
+            radius = focal * spacing / depth                                         # splat radius in pixels
+            reach = (depth > 0) & (pixels[:, 0] >= low[0] - radius) & (pixels[:, 0] <= high[0] + radius) & \
+                (pixels[:, 1] >= low[1] - radius) & (pixels[:, 1] <= high[1] + radius)
+        if not reach.all():
+            rows = np.flatnonzero(reach)
+            pixels, depth, radius, owner, spacing = pixels[rows], depth[rows], radius[rows], owner[rows], spacing[rows]
         if occlusion:
-            reach &= _unoccluded(pixels, depth, radius, reach, low, high, raster,
-                                 3.0 * cloud.spacing[live][owner] + 0.01 * np.abs(depth))
-        inside = np.zeros(len(pixels), dtype=bool)
-        in_box = reach & (pixels[:, 0] >= low[0]) & (pixels[:, 0] <= high[0]) & \
-            (pixels[:, 1] >= low[1]) & (pixels[:, 1] <= high[1])
-        shape = shapely.Polygon(corners)
-        if not shape.is_valid:
-            shape = shape.buffer(0)
-        shapely.prepare(shape)
-        rows = np.flatnonzero(in_box)
-        inside[rows] = shapely.contains_xy(shape, pixels[rows, 0], pixels[rows, 1])
+            keep = _unoccluded(pixels, depth, radius, low, high, raster, 3.0 * spacing + 0.01 * depth)
+            pixels, radius, owner = pixels[keep], radius[keep], owner[keep]
+        in_box = np.flatnonzero((pixels[:, 0] >= low[0]) & (pixels[:, 0] <= high[0]) &
+                                (pixels[:, 1] >= low[1]) & (pixels[:, 1] <= high[1]))
+        inside = in_box[_inside(corners, pixels[in_box])]
         m[live] = np.bincount(owner[inside], minlength=len(live))
         seen = np.flatnonzero(m[live] > 0)
         if len(seen):
-            r[live[seen]] = _fill_ratios(corners, low, high, raster, pixels, radius, owner, reach, seen)
+            r[live[seen]] = _fill_ratios(corners, low, high, raster, pixels, radius, owner, seen)
     n = cloud.sizes.astype(np.int64)
     with np.errstate(divide="ignore", invalid="ignore"):
         h = np.where(n > 0, m * r / np.maximum(n, 1), 0.0)
@@ -214,27 +224,41 @@ def score_segments(shot: Shot, polygon: np.ndarray, cloud: SegmentCloud | tuple,
     return SegmentScores(h, m, n, r, float(threshold), candidates)
 
 
-def _project(shot: Shot, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """:meth:`Shot.project` with the rotation applied column by column: a BLAS product of an
-    (N, 3) array starts threads, which on a busy machine made projecting 100 000 points 10-20 times
-    slower than this (measured: 25-50 ms against 2-3 ms)."""
-    R = shot.R
-    cam = points[:, 0:1] * R[:, 0] + points[:, 1:2] * R[:, 1] + points[:, 2:3] * R[:, 2] + shot.t
-    depth = cam[:, 2]
+def _project(shot: Shot, columns: np.ndarray, centre: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:meth:`Shot.project` of (3, N) float32 point rows relative to ``centre``, element by element
+    in float32: a BLAS product of an (N, 3) array starts threads, which on a busy machine made
+    projecting 100 000 points 10-20 times slower (measured: 25-50 ms against 2-3 ms); a pinhole
+    camera skips the lens model. Pixels (N, 2) and depths (N,), float32."""
+    R = shot.R.astype(np.float32)
+    t = (shot.R @ centre + shot.t).astype(np.float32)
+    x, y, z = columns
+    depth = R[2, 0] * x + R[2, 1] * y + R[2, 2] * z + t[2]
     with np.errstate(divide="ignore", invalid="ignore"):
-        xy = cam[:, :2] / depth[:, None]
-    return shot.camera.pixels(shot.camera.distort(xy)), depth
+        inverse = np.float32(1.0) / depth
+    pixels = np.empty((len(depth), 2), dtype=np.float32)
+    for axis in (0, 1):
+        pixels[:, axis] = (R[axis, 0] * x + R[axis, 1] * y + R[axis, 2] * z + t[axis]) * inverse
+    camera = shot.camera
+    if camera.model not in ("SIMPLE_PINHOLE", "PINHOLE"):
+        return camera.pixels(camera.distort(pixels.astype(np.float64))).astype(np.float32), depth
+    K = camera.K.astype(np.float32)
+    pixels *= (K[0, 0], K[1, 1])
+    pixels += (K[0, 2], K[1, 2])
+    return pixels, depth
 
 
-def _fill_ratios(corners, low, high, raster, pixels, radius, owner, reach, seen) -> np.ndarray:
-    """Fill ratio of the polygon by each seen segment's splats (see the module docstring).
+def _fill_ratios(corners, low, high, raster, pixels, radius, owner, seen) -> np.ndarray:
+    """Fill ratio of the polygon by each seen segment's splats (see the module docstring); the
+    points (``pixels``, ``radius``, ``owner``: their segment, sorted) are those that reach the box.
 
     Cell sizes are quantised to steps of 2^(1/4) so that the polygon's mask is rasterised once per
     size; each segment then works on the window of the grid its splats can reach."""
     extent = float(np.max(high - low))
     finest = extent / raster
     coarsest = int(np.floor(4 * np.log2(raster / 16.0)))
-    rows = np.flatnonzero(reach & np.isin(owner, seen))       # sorted by segment (owner is)
+    wanted_segment = np.zeros(int(owner.max(initial=0)) + 1, dtype=bool)
+    wanted_segment[seen] = True
+    rows = np.flatnonzero(wanted_segment[owner])                # sorted by segment (owner is)
     owners = owner[rows]
     first = np.searchsorted(owners, seen)                     # each seen segment's run in rows
     counts = np.diff(np.append(first, len(rows)))
@@ -250,74 +274,88 @@ def _fill_ratios(corners, low, high, raster, pixels, radius, owner, reach, seen)
     cmin_x, cmin_y = np.minimum.reduceat(cells[:, 0], first), np.minimum.reduceat(cells[:, 1], first)
     cmax_x, cmax_y = np.maximum.reduceat(cells[:, 0], first), np.maximum.reduceat(cells[:, 1], first)
     far = np.ceil(np.maximum.reduceat(reach_cells, first)).astype(np.int64)
+    # per segment, all at once: its grid's size, the output window (where its splats can reach inside
+    # the mask's grid) and the grid around it that holds every point whose splat reaches the window
+    width = np.ceil((high[0] - low[0]) / cell_of).astype(np.int64) + 1
+    height = np.ceil((high[1] - low[1]) / cell_of).astype(np.int64) + 1
+    margin = np.minimum(far, np.maximum(width, height)) + 1
+    x0, x1 = np.maximum(cmin_x - margin, 0), np.minimum(cmax_x + margin + 1, width)
+    y0, y1 = np.maximum(cmin_y - margin, 0), np.minimum(cmax_y + margin + 1, height)
+    gx0, gy0 = np.minimum(np.maximum(x0 - margin, cmin_x), x0), np.minimum(np.maximum(y0 - margin, cmin_y), y0)
+    gx1, gy1 = np.maximum(np.minimum(x1 + margin, cmax_x + 1), x1), np.maximum(np.minimum(y1 + margin, cmax_y + 1), y1)
+    # each point in its segment's grid, and whether it falls inside it
+    cx, cy = cells[:, 0] - np.repeat(gx0, counts), cells[:, 1] - np.repeat(gy0, counts)
+    good = (cx >= 0) & (cx < np.repeat(gx1 - gx0, counts)) & (cy >= 0) & (cy < np.repeat(gy1 - gy0, counts))
     masks: dict[int, tuple[np.ndarray, int]] = {}
     ratios = np.zeros(len(seen))
-    for k in range(len(seen)):
-        level, cell = int(levels[k]), float(cell_of[k])
+    bounds = np.column_stack([levels, first, counts, x0, x1, y0, y1, gx0, gx1, gy0, gy1]).tolist()
+    for k, (level, start, count, x0, x1, y0, y1, gx0, gx1, gy0, gy1) in enumerate(bounds):
         if level not in masks:
-            width = int(np.ceil((high[0] - low[0]) / cell)) + 1
-            height = int(np.ceil((high[1] - low[1]) / cell)) + 1
-            mask = np.zeros((height, width), dtype=np.uint8)
+            cell = float(cell_of[k])
+            mask = np.zeros((int(height[k]), int(width[k])), dtype=np.uint8)
             grid_corners = (corners - low) / cell - 0.5          # cell centres at integers for OpenCV
             cv2.fillPoly(mask, [np.round(grid_corners * 16).astype(np.int32)], 1, lineType=cv2.LINE_8, shift=4)
-            masks[level] = (mask, int(np.count_nonzero(mask)))
+            masks[level] = (mask.astype(bool), int(np.count_nonzero(mask)))
         mask, area = masks[level]
-        if area == 0 or counts[k] == 0:
+        if area == 0 or count == 0 or x1 <= x0 or y1 <= y0:
             continue
-        height, width = mask.shape
-        margin = int(min(far[k], max(width, height))) + 1
-        # the output window: where the splats can reach inside the mask's grid; the grid around it
-        # also holds every point whose splat reaches the window
-        x0, x1 = max(cmin_x[k] - margin, 0), min(cmax_x[k] + margin + 1, width)
-        y0, y1 = max(cmin_y[k] - margin, 0), min(cmax_y[k] + margin + 1, height)
-        if x1 <= x0 or y1 <= y0:
-            continue
-        gx0, gy0 = min(max(x0 - margin, cmin_x[k]), x0), min(max(y0 - margin, cmin_y[k]), y0)
-        gx1, gy1 = max(min(x1 + margin, cmax_x[k] + 1), x1), max(min(y1 + margin, cmax_y[k] + 1), y1)
-        run = slice(first[k], first[k] + counts[k])
-        cx, cy, r = cells[run, 0] - gx0, cells[run, 1] - gy0, reach_cells[run]
-        good = (cx >= 0) & (cx < gx1 - gx0) & (cy >= 0) & (cy < gy1 - gy0)
-        if not good.all():
-            cx, cy, r = cx[good], cy[good], r[good]
-        if len(cx) == 0:
+        run = slice(start, start + count)
+        inside = good[run]
+        px, py, r = cx[run][inside], cy[run][inside], reach_cells[run][inside]
+        if len(px) == 0:
             continue
         # a cell is covered when the nearest occupied cell's splat reaches it
         free = np.ones((gy1 - gy0, gx1 - gx0), dtype=np.uint8)
-        free[cy, cx] = 0
+        free[py, px] = 0
         distance, label = cv2.distanceTransformWithLabels(free, cv2.DIST_L2, 5, labelType=cv2.DIST_LABEL_PIXEL)
-        splat_of = np.zeros(int(label.max()) + 1)
-        np.maximum.at(splat_of, label[cy, cx], r)
+        splat_of = np.zeros(len(px) + 1)      # labels number the occupied cells from 1
+        np.maximum.at(splat_of, label[py, px], r)
         window = (slice(y0 - gy0, y1 - gy0), slice(x0 - gx0, x1 - gx0))
         cover = distance[window] <= splat_of[label[window]]
-        ratios[k] = float(np.count_nonzero(cover & (mask[y0:y1, x0:x1] > 0))) / area
+        ratios[k] = float(np.count_nonzero(cover & mask[y0:y1, x0:x1])) / area
     return ratios
 
 
-def _unoccluded(pixels, depth, radius, reach, low, high, raster, tolerance) -> np.ndarray:
+def _unoccluded(pixels, depth, radius, low, high, raster, tolerance) -> np.ndarray:
     """(N,) False for points that lie more than ``tolerance`` behind the nearest splat of the cloud
     at their pixel: a depth buffer of the points near the polygon on the finest grid, each point
     written into its cell, spread by a minimum filter of twice the larger splat radii (the upper
-    quartile: the near surface's), so that a sampled surface covers nearly all of itself."""
+    quartile, of at most 4096 of them: the near surface's), so that a sampled surface covers nearly
+    all of itself. Points off the grid are kept."""
     visible = np.ones(len(pixels), dtype=bool)
-    rows = np.flatnonzero(reach)
-    if len(rows) == 0:
+    if len(pixels) == 0:
         return visible
     cell = float(np.max(high - low)) / raster
     width = int(np.ceil((high[0] - low[0]) / cell)) + 1
     height = int(np.ceil((high[1] - low[1]) / cell)) + 1
-    cells = np.floor((pixels[rows] - low) / cell).astype(np.int64)
-    good = (cells[:, 0] >= 0) & (cells[:, 0] < width) & (cells[:, 1] >= 0) & (cells[:, 1] < height)
-    rows, cells = rows[good], cells[good]
+    cells = np.floor((pixels - low) / cell).astype(np.int64)
+    rows = np.flatnonzero((cells[:, 0] >= 0) & (cells[:, 0] < width) & (cells[:, 1] >= 0) & (cells[:, 1] < height))
     if len(rows) == 0:
         return visible
-    buffer = np.full((height, width), np.inf, dtype=np.float32)
-    np.minimum.at(buffer, (cells[:, 1], cells[:, 0]), depth[rows].astype(np.float32))
-    size = int(np.clip(np.round(2.0 * np.percentile(radius[rows], 75) / cell), 0, 32))
+    flat = cells[rows, 1] * width + cells[rows, 0]
+    buffer = np.full(height * width, np.inf, dtype=np.float32)
+    np.minimum.at(buffer, flat, depth[rows].astype(np.float32))
+    buffer = buffer.reshape(height, width)
+    sample = radius[rows][::max(1, len(rows) // 4096)]
+    size = int(np.clip(np.round(2.0 * np.percentile(sample, 75) / cell), 0, 32))
     if size > 0:
         buffer = cv2.erode(buffer, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * size + 1, 2 * size + 1)))
-    nearest = buffer[cells[:, 1], cells[:, 0]]
+    nearest = buffer.reshape(-1)[flat]
     visible[rows] = depth[rows] <= nearest + tolerance[rows]
     return visible
+
+
+def _inside(corners: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """(N,) whether each point lies inside the polygon (even-odd crossings, edge by edge over all
+    points at once; a self-intersecting sketch counts what an odd number of its loops cover)."""
+    x, y = points[:, 0], points[:, 1]
+    inside = np.zeros(len(points), dtype=bool)
+    for (ax, ay), (bx, by) in zip(corners, np.roll(corners, -1, axis=0)):
+        if ay == by:
+            continue                                  # a level edge crosses no horizontal ray
+        crosses = (ay > y) != (by > y)
+        inside ^= crosses & (x < ax + (y - ay) * ((bx - ax) / (by - ay)))
+    return inside
 
 
 def _check_sees(shot: Shot, corners: np.ndarray) -> None:

@@ -3,7 +3,20 @@
 Each sketched edge looks for LSD segments (:mod:`snapwright.photo.lines`) that are nearly parallel
 to it and close to it over part of its length; the best-supported line among them (collinear pieces
 of one broken image edge add up) replaces the edge, fitted by total least squares through the
-pieces. Corners become the intersections of consecutive edge lines; an edge without a match keeps
+pieces. Two refinements of the thesis' rule, both measured on synthetic windows (issue 10):
+
+* "nearly parallel" is relative to what the sketch can tell: an edge drawn with corners a few
+  pixels off has an uncertain direction when it is short, and any line inside the edge's distance
+  band is at most atan(2 x tolerance / length) off it, so a short edge accepts that much (a window
+  seen obliquely has sides of 30-60 px, whose 10 px sketches are often more than 10 degrees off);
+* nested outlines: a window shows its outline, the frame's inner edge around the glass and often
+  a reveal edge, parallel lines a few pixels apart, and the sketch (up to 10 px off) is as often
+  nearer an inner one. Among lines of nearly the best support (NEST_SUPPORT of it) outside the
+  best one, by at most NEST_REACH of the distance tolerance, the outermost wins: the outline that
+  encloses the others. Less supported lines, or lines further out, never take over (so the
+  real photos' frame and surround edges, tests/test_photo_real.py, stay what they were).
+
+Corners become the intersections of consecutive edge lines; an edge without a match keeps
 its sketched line, so its corners slide along it to meet snapped neighbours, and a corner between
 two unmatched edges stays where it was sketched.
 
@@ -23,6 +36,10 @@ from snapwright.errors import SnapwrightError
 
 #: default distance tolerance as a fraction of the image diagonal
 DISTANCE_FRACTION = 0.015
+#: nested outlines: a line outside the best one replaces it with this fraction of its support ...
+NEST_SUPPORT = 0.9
+#: ... and at most this fraction of the distance tolerance further out
+NEST_REACH = 0.6
 
 
 @dataclass(frozen=True)
@@ -117,8 +134,10 @@ def snap_sketch(sketch: np.ndarray, segments: np.ndarray | PreparedSegments,
     1.5% of the diagonal of ``image_size`` = (width, height)). Segments on one line (within
     ``collinear_tolerance`` pixels and 2 degrees) pool their overlap with the edge; the line with the
     most overlap, discounted by its distance, wins when that overlap is at least ``min_overlap`` of
-    the edge's length. Consecutive lines closer than ``min_corner_angle`` degrees to parallel do
-    not intersect reliably: their corner is the sketched corner moved onto them instead.
+    the edge's length; a short edge accepts lines as far off its direction as its distance band
+    allows, and of nested parallel lines the outermost wins (see the module docstring).
+    Consecutive lines closer than ``min_corner_angle`` degrees to parallel do not intersect
+    reliably: their corner is the sketched corner moved onto them instead.
     """
     corners = check_sketch(sketch)
     prepared = prepare_segments(segments)
@@ -135,6 +154,9 @@ def snap_sketch(sketch: np.ndarray, segments: np.ndarray | PreparedSegments,
     if not 0 < angle_tolerance < 90:
         raise SnapwrightError(f"must lie between 0 and 90 degrees, got {angle_tolerance}", "angle_tolerance")
     count = len(corners)
+    x, y = corners[:, 0], corners[:, 1]
+    # +1 where an edge's left normal (-dy, dx) points out of the polygon
+    outward_sign = 1.0 if np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)) < 0 else -1.0
 
     # every segment that could be near any edge: boxes overlapping the sketch's box, grown
     low = corners.min(axis=0) - distance_tolerance
@@ -159,7 +181,8 @@ def snap_sketch(sketch: np.ndarray, segments: np.ndarray | PreparedSegments,
         lines[i] = (a[0], a[1], d[0], d[1])
         if len(near) == 0:
             continue
-        parallel = np.abs(direction @ normal) <= sin_tolerance          # |sin| of the angle
+        sin_edge = max(sin_tolerance, np.sin(np.arctan(2 * distance_tolerance / edge_length)))
+        parallel = np.abs(direction @ normal) <= sin_edge                # |sin| of the angle
         s1, s2 = (start - a) @ d, (end - a) @ d                          # along the edge
         e1, e2 = (start - a) @ normal, (end - a) @ normal                # across it
         lo = np.maximum(np.minimum(s1, s2), 0.0)
@@ -190,6 +213,11 @@ def snap_sketch(sketch: np.ndarray, segments: np.ndarray | PreparedSegments,
         best = int(np.argmax(score))
         if pooled[best] < min_overlap * edge_length:
             continue
+        outward = outward_sign * ((middle - a) @ normal)
+        nested = np.flatnonzero((pooled >= NEST_SUPPORT * pooled[best]) & (outward > outward[best])
+                                & (outward <= outward[best] + NEST_REACH * distance_tolerance))
+        if len(nested):
+            best = int(nested[np.argmax(outward[nested])])
         members = np.flatnonzero(together[best])
         lines[i] = _fit_line(p[members], q[members], length[rows[members]], u[best])
         snapped[i] = True

@@ -240,6 +240,8 @@ def suggest_polygons(source: Shot, source_image: np.ndarray, polygon: np.ndarray
                 break
             placed = placed + (snapped.corners - placed).mean(axis=0)
             snapped = snap_sketch(placed, prepared, size, distance_tolerance=placement_tolerance)
+        if not _proper(snapped.corners):      # the snap folded the placement: no hypothesis
+            continue
         if on_plane:        # the projection's shape is right: moved by the wide snap's mean shift only
             if snapped.snapped.any():
                 placed = placed + (snapped.corners - placed).mean(axis=0)
@@ -273,6 +275,15 @@ def _rated(snapped, projected, target_image, source_hist, edges, target_sign, le
     moved = float(np.hypot(*(snapped.corners - projected).mean(axis=0)))
     score = colour * (0.5 + 0.5 * snapped.snapped.mean()) * float(np.exp(-(moved / sigma) ** 2))
     return Suggestion(snapped.corners, score, colour, snapped.snapped, moved)
+
+
+def _proper(corners: np.ndarray) -> bool:
+    """Whether the corners still make a polygon (three distinct corners enclosing an area)."""
+    try:
+        check_sketch(corners, "placement")
+    except SnapwrightError:
+        return False
+    return True
 
 
 def _area(corners: np.ndarray) -> float:

@@ -9,6 +9,7 @@ resolve inside it; uploads are stored under names the server makes.
 from __future__ import annotations
 
 import asyncio
+import hashlib
 import json
 import os
 import re
@@ -62,6 +63,19 @@ class Sketch(BaseModel):
 
     points: list = Field(description="[[x, y], ...] undistorted pixels, at least 3 corners")
     threshold: float | None = Field(None, ge=0, description="acceptance threshold on h (planes only)")
+    views: list | None = Field(None, description="planes only: the same polygon in further shots, "
+                                                 "[{shot, points}], corners in the same order (multi-shot)")
+    plane: int | None = Field(None, description="planes only: the plane of an existing polygon picked for "
+                                                "the sketch (6.4.3)")
+
+
+class SuggestRequest(BaseModel):
+    """A polygon placed in one or more shots, to be suggested in another (thesis 6.5.2)."""
+
+    views: list = Field(description="[{shot, points}]: where the polygon is placed so far, the first where it "
+                                    "was sketched; undistorted pixels, corners in the same order")
+    plane: int | None = Field(None, description="the model's plane it lies on (an existing polygon's), if known")
+    segment: int | None = Field(None, description="or the segment whose plane it lies on (a plane candidate)")
 
 
 class LogEntry(BaseModel):
@@ -188,7 +202,7 @@ def create_app(project: str | Path, *, data_root: str | Path | None = None,
     def export_model(format: str = Query("obj", description="file type: " + ", ".join(e[1:] for e in FORMATS)),
                      crs: str | None = Query(None, description="reference system, e.g. EPSG:7415"),
                      offset: str | None = Query(None, description="x,y,z added to every coordinate")):
-        """The model as a file; OBJ comes zipped with its MTL."""
+        """The model as a file; OBJ comes zipped with its MTL (and texture atlases)."""
         suffix = "." + format.lower()
         if suffix not in FORMATS:
             raise HTTPException(422, f"format {format!r}: use one of {', '.join(e[1:] for e in FORMATS)}")
@@ -210,7 +224,7 @@ def create_app(project: str | Path, *, data_root: str | Path | None = None,
         if suffix == ".obj":
             bundle = folder / f"{building.name}.zip"
             with zipfile.ZipFile(bundle, "w", zipfile.ZIP_DEFLATED) as archive:
-                for written in (path, path.with_suffix(".mtl")):
+                for written in (path, path.with_suffix(".mtl"), *sorted(folder.glob(f"{path.stem}_atlas*.png"))):
                     archive.write(written, written.name)
             path = bundle
         return FileResponse(path, filename=path.name, media_type="application/octet-stream")
@@ -290,6 +304,22 @@ def create_app(project: str | Path, *, data_root: str | Path | None = None,
         except (TypeError, ValueError):
             raise HTTPException(422, "points: give [[x, y], ...] pixels") from None
 
+    def views_of(views: list) -> list[tuple[int, np.ndarray]]:
+        """[(shot id, pixels)] of [{shot, points}], each checked (422 naming the view otherwise)."""
+        from snapwright.photo.sketch import check_sketch
+        if not views:
+            raise HTTPException(422, "views: give the polygon in at least one shot")
+        out = []
+        for k, view in enumerate(views):
+            if not isinstance(view, dict) or not isinstance(view.get("shot"), int):
+                raise HTTPException(422, f"views[{k}]: give {{\"shot\": id, \"points\": [[x, y], ...]}}")
+            try:
+                out.append((view["shot"], check_sketch(np.asarray(view.get("points"), dtype=np.float64),
+                                                       f"views[{k}].points")))
+            except (TypeError, ValueError):
+                raise HTTPException(422, f"views[{k}].points: give [[x, y], ...] pixels") from None
+        return out
+
     @app.get("/api/shots")
     def list_shots() -> dict:
         found = current().photos()
@@ -329,16 +359,94 @@ def create_app(project: str | Path, *, data_root: str | Path | None = None,
         from snapwright.photo.single_shot import DEFAULT_THRESHOLD
 
         workspace = shot_of(shot_id)
+        points = sketch_of(sketch)
+        further = [] if not sketch.views else views_of(sketch.views)
+        triangulated = None
+        if further:      # multi-shot: the views checked and triangulated (DLT, 6.4.1)
+            from snapwright.photo.triangulate import triangulate_polygon
+            shots, sketches = workspace.views([(shot_id, points), *further], sketched=True)
+            found = triangulate_polygon(shots, sketches)
+            triangulated = {"corners": found.corners.tolist(), "residual_px": float(found.residuals.max())}
         project = current()
         with project.lock:
             cloud = project.segment_cloud()
             threshold = DEFAULT_THRESHOLD if sketch.threshold is None else sketch.threshold
-            ranked, verdict, _ = workspace.candidates(shot_id, sketch_of(sketch), cloud, threshold)
+            if sketch.plane is not None and sketch.plane not in project.model.planes:
+                raise HTTPException(404, f"plane: no plane with id {sketch.plane}")
+            ranked, verdict, _ = workspace.candidates(shot_id, points, cloud, threshold, shots=1 + len(further),
+                                                      existing_plane=sketch.plane is not None)
             for entry in ranked:   # the model's plane of the segment, where it has one
                 entry["plane"] = next((p for p, r in sorted(project.model.planes.items())
                                        if r["segment"] == entry["segment"]), None)
-        return {"candidates": ranked, "threshold": threshold,
-                "guidance": {"colour": verdict.colour, "reason": verdict.reason}}
+        return {"candidates": ranked, "threshold": threshold, "shots": 1 + len(further), "plane": sketch.plane,
+                "triangulated": triangulated, "guidance": {"colour": verdict.colour, "reason": verdict.reason}}
+
+    @app.post("/api/shots/{shot_id}/suggest")
+    def suggest_on_shot(shot_id: int, request: SuggestRequest) -> dict:
+        """Placements of the polygon of ``views`` in this shot, best first (6.5.2)."""
+        workspace = shot_of(shot_id)
+        views = views_of(request.views)
+        project = current()
+        with project.lock:
+            model = project.model
+            plane = None
+            if request.plane is not None:
+                if request.plane not in model.planes:
+                    raise HTTPException(404, f"plane: no plane with id {request.plane}")
+                found = model.plane(request.plane)
+                plane = np.array([*found.normal, found.offset])
+            elif request.segment is not None:
+                if request.segment not in model.segments:
+                    raise HTTPException(404, f"segment: no segment with id {request.segment}")
+                record = model.segments[request.segment]
+                plane = np.array([*record["normal"], record["offset"]])
+            cloud = project.segment_cloud()
+        suggestions, projection = workspace.suggest(shot_id, views, plane, cloud)
+        return {"suggestions": [{"corners": s.corners.tolist(), "score": s.score, "colour": s.colour,
+                                 "snapped": s.snapped.tolist()} for s in suggestions],
+                "projection": None if projection is None else projection.tolist()}
+
+    # -- textures (per polygon: the image, its source mask in false colour, the shots that see it) --
+    def png_reply(request: Request, make_png, identity: bytes) -> Response:
+        # versions are blob ids of one project, so a version alone could name another project's
+        # image in the browser's cache: the content hash is the validator, revalidated every time
+        tag = '"%s"' % hashlib.sha1(identity).hexdigest()
+        headers = {"Cache-Control": "no-cache", "ETag": tag}
+        if request.headers.get("if-none-match") == tag:
+            return Response(status_code=304, headers=headers)
+        return Response(make_png(), media_type="image/png", headers=headers)
+
+    @app.get("/api/textures/{polygon}/image")
+    def texture_image(request: Request, polygon: int,
+                      version: int | None = Query(None, ge=1, description="a blob id: that version")) -> Response:
+        project = current()
+        with project.lock:
+            _, blob = project.texture(polygon, version)
+        return png_reply(request, lambda: blob[1], blob[1])
+
+    @app.get("/api/textures/{polygon}/mask")
+    def texture_mask(request: Request, polygon: int, version: int | None = Query(None, ge=1)) -> Response:
+        from snapwright.texture.best_view import false_colour
+        from snapwright.texture.blobs import decode_mask, encode_png
+
+        project = current()
+        with project.lock:
+            _, blob = project.texture(polygon, version)
+        return png_reply(request, lambda: encode_png(false_colour(decode_mask(blob[2]))), b"mask" + blob[2])
+
+    @app.get("/api/textures/{polygon}/sources")
+    def texture_sources(polygon: int) -> dict:
+        from snapwright.texture.best_view import shot_colour
+        from snapwright.texture.blobs import decode_mask
+
+        project = current()
+        with project.lock:
+            record, blob = project.texture(polygon)
+        ids, counts = np.unique(decode_mask(blob[2]), return_counts=True)
+        texels = dict(zip(ids.tolist(), counts.tolist()))
+        return {"polygon": polygon, "version": record["version"],
+                "sources": [{"shot": sid, "colour": "#%02x%02x%02x" % shot_colour(sid), "texels": texels.get(sid, 0)}
+                            for sid in blob[3].get("seen", [])]}
 
     # -- projects and jobs -----------------------------------------------------------------------
     @app.get("/api/projects")
