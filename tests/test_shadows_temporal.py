@@ -17,7 +17,7 @@ TIMEOUT = 240  # s; about half a minute under SwiftShader
 def test_temporal_pcss_matches_pcss_without_trails():
     node = require_tools("bench/temporal.html")
     run = subprocess.run([node, str(WEB / "tests" / "temporal.mjs")], cwd=WEB, capture_output=True, text=True,
-                         timeout=TIMEOUT, env={**os.environ, "WEB_DIST": str(WEB / "dist")})
+                         timeout=TIMEOUT, env={"WEB_DIST": str(WEB / "dist"), **os.environ})   # WEB_DIST: another build
     print(run.stdout)                                          # one line per check, shown with -s
     assert run.returncode == 0, f"temporal PCSS checks failed:\n{run.stdout}\n{run.stderr}"
     assert "temporal: all checks passed" in run.stdout

@@ -70,7 +70,7 @@ export function rayCastReference(gbuffer, lightPoints, boxes) {
   const n = gbuffer.position.length / 4;
   const psi = new Array(n).fill(0), covered = new Array(n).fill(0);
   for (let i = 0; i < n; i++) {
-    if (gbuffer.position[4 * i + 3] < 0.5) continue;
+    if (gbuffer.position[4 * i + 3] <= 0) continue;   // w: view depth, 0 where no surface
     covered[i] = 1;
     const p = [0, 1, 2].map((k) => gbuffer.position[4 * i + k] + 1e-3 * gbuffer.normal[4 * i + k]);
     let blocked = 0;

@@ -13,15 +13,15 @@
 import { Box3, Color, DataTexture, FloatType, NearestFilter, RGBAFormat, Vector2, type Camera, type Object3D, type Scene, type Texture, type WebGLRenderer } from "three";
 import { Comparison } from "./adaptive/comparison";
 import { Evaluation, type EvaluationMode } from "./adaptive/evaluate";
-import { GBuffer } from "./adaptive/gbuffer";
 import { receiverUniforms } from "./adaptive/glsl";
 import { AreaLight } from "./adaptive/light";
 import { corners, MAX_DEPTH, ROOT, SampleTree, uvOf } from "./adaptive/quadtree";
 import type { ComparisonView } from "./adaptive/debug";
-import { ShadowMapArray } from "./adaptive/shadowmaps";
+import { hideAllBut, ShadowMapArray } from "./adaptive/shadowmaps";
 import { subdivide } from "./adaptive/subdivide";
 import { readFloats } from "./adaptive/pass";
 import { PcssComparison } from "./adaptive/pcss-pass";
+import { GBuffer } from "./common/gbuffer";
 
 export { AreaLight } from "./adaptive/light";
 
@@ -132,7 +132,9 @@ export class AreaLightShadows {
     this.maps.fit(this.light, this.bounds ?? boundsOf(scene, this.casts));
     this.uniforms.uWorldToLight.value.copy(this.maps.worldToLight);
     this.uniforms.uWindow.value.copy(this.maps.window);
-    this.gbuffer.render(renderer, scene, camera, this.casts);
+    const restore = hideAllBut(scene, this.casts);   // only the receivers in the G-buffer
+    this.gbuffer.render(renderer, scene, camera);
+    restore();
     const frame = sampling === "pcss" ? this.renderPcss(scene) : this.renderSampled(scene, sampling);
     this.maskUniform.value = this.evaluation.texture;
     renderer.setRenderTarget(previousTarget);

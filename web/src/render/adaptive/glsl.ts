@@ -53,7 +53,7 @@ struct Receiver { vec3 p; vec3 n; float depth; vec2 texel; vec2 gradient; bool v
 Receiver receiverAt(ivec2 pixel) {
   Receiver r;
   vec4 position = texelFetch(uPosition, pixel, 0);
-  r.valid = position.w > 0.5;
+  r.valid = position.w > 0.0;   // w: linear view depth, 0 where no surface was drawn
   r.n = normalize(mat3(uWorldToLight) * texelFetch(uNormal, pixel, 0).xyz);
   r.p = (uWorldToLight * vec4(position.xyz, 1.0)).xyz;
   // a map texel's footprint at this depth (the window need not be square)

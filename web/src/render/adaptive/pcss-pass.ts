@@ -1,28 +1,18 @@
 // PCSS (64 blocker / 64 filter samples, render/pcss.ts) from the light's centre as the
-// single-sample comparison (thesis Figure 3.7): the same G-buffer in, ψ = 1 − visibility out, so its
-// result lands where the multi-map evaluation's does and is compared alike.
+// single-sample comparison (thesis Figure 3.7): the shared PCSS pass (common/pcss-pass.ts) over the same
+// G-buffer, ψ = 1 − visibility out, so its result lands where the multi-map evaluation's does and is
+// compared alike.
 import { MathUtils, type Scene, type WebGLRenderer, type WebGLRenderTarget } from "three";
+import { PcssPass } from "../common/pcss-pass";
 import { PcssShadow } from "../pcss";
 import type { ReceiverUniforms } from "./glsl";
 import type { AreaLight } from "./light";
-import { ScreenPass } from "./pass";
 
-const body = (pcss: string) => /* glsl */ `
-precision highp float;
-${pcss}
-uniform sampler2D uPosition;
-uniform sampler2D uNormal;
-layout(location = 0) out vec4 outShadow;
-void main() {
-  ivec2 pixel = ivec2(gl_FragCoord.xy);
-  vec4 position = texelFetch(uPosition, pixel, 0);
-  if (position.w < 0.5) { outShadow = vec4(0.0); return; }
-  outShadow = vec4(1.0 - pcssShadow(position.xyz, texelFetch(uNormal, pixel, 0).xyz), 0.0, 0.0, 1.0);
-}`;
+const PSI = { surface: "result = vec4(1.0 - visibility, 0.0, 0.0, 1.0);", none: "result = vec4(0.0);" };
 
 export class PcssComparison {
   private pcss: PcssShadow | null = null;
-  private pass: ScreenPass | null = null;
+  private pass: PcssPass | null = null;
 
   constructor(private readonly shared: ReceiverUniforms) {}
 
@@ -34,8 +24,7 @@ export class PcssComparison {
     if (!this.pcss || this.pcss.lightRadius !== radius) {
       this.dispose();
       this.pcss = new PcssShadow({ lightRadius: radius, blockerSamples: 64, filterSamples: 64, mapSize: 1024 });
-      this.pass = new ScreenPass({ ...this.pcss.uniforms, uPosition: this.shared.uPosition, uNormal: this.shared.uNormal },
-                                 body(this.pcss.glsl));
+      this.pass = new PcssPass(this.pcss, { gPosition: this.shared.uPosition, gNormal: this.shared.uNormal }, PSI);
     }
     const camera = this.pcss.camera;
     camera.position.copy(light.position);

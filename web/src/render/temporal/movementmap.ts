@@ -5,7 +5,9 @@
 // bilinear lookup, refined by a few texel fetches where it finds movement, answer "is anything moving
 // within the blocker-search radius?" (Eq. 4.3, Fig. 4.7).
 // When nothing is on the moving layer, or the light moved (every value is recomputed anyway), the map is
-// not needed: PCSS's own depth pass runs instead, and no mipmaps are built.
+// not needed: PCSS's own depth pass runs instead, and no mipmaps are built. With nothing moving and the
+// light where it was, even that map is last frame's: static objects do not move (the premise of the whole
+// renderer, MOVING_LAYER), so it is kept instead of being drawn again.
 import {
   GLSL3, LinearFilter, LinearMipmapNearestFilter, Object3D, RawShaderMaterial, RedFormat, Scene, Texture,
   UnsignedByteType, WebGLRenderTarget, WebGLRenderer, DoubleSide,
@@ -37,6 +39,8 @@ function hasMovers(scene: Scene): boolean {
 
 export class MovementShadowPass {
   readonly target: WebGLRenderTarget;
+  /** PCSS's own map holds the static scene from the current light pose */
+  private staticMapCurrent = false;
   private readonly material = new RawShaderMaterial({
     glslVersion: GLSL3, vertexShader: PCSS_DEPTH_VERTEX, fragmentShader: FRAGMENT, side: DoubleSide,
     uniforms: { moving: { value: 1 } },
@@ -60,13 +64,17 @@ export class MovementShadowPass {
   /**
    * Render the depth map from `pcss`'s light camera (and point its uniforms at it), with the movement map
    * unless `lightMoved`. Returns whether the movement map was built (something is on the moving layer);
-   * if not, the depth map is PCSS's own, rendered as the baseline renders it.
+   * if not, the depth map is PCSS's own, rendered as the baseline renders it (or kept from last frame).
    */
   render(renderer: WebGLRenderer, scene: Scene, pcss: PcssShadow, lightMoved: boolean): boolean {
-    if (lightMoved || !hasMovers(scene)) {
-      pcss.render(renderer, scene);
+    const movers = hasMovers(scene);
+    if (lightMoved || !movers) {
+      if (lightMoved || !this.staticMapCurrent) pcss.render(renderer, scene);
+      else pcss.update();   // the uniforms still point at PCSS's map
+      this.staticMapCurrent = !movers;
       return false;
     }
+    this.staticMapCurrent = false;
     pcss.update();
     const gl = renderer.getContext() as WebGL2RenderingContext;
     renderer.setRenderTarget(this.target);

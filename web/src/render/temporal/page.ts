@@ -4,7 +4,7 @@
 // window.temporal (web/tests/temporal.mjs, web/tests/temporal-bench.mjs).
 import { FloatType, NearestFilter, RGBAFormat, WebGLRenderTarget, WebGLRenderer } from "three";
 import { Compositor } from "./composite";
-import { FullscreenPass, screenMaterial } from "./fullscreen";
+import { FullscreenPass, screenMaterial } from "../common/fullscreen";
 import { PcssRenderer, ShadowRenderer } from "./pcssframe";
 import { FrameScene, SceneName, buildScene } from "./scenes";
 import { ErrorControl, TemporalPcss, TemporalPcssOptions } from "./temporalpcss";
@@ -47,7 +47,7 @@ layout(location = 0) out vec4 values;
 void main() {
   ivec2 pixel = ivec2(gl_FragCoord.xy);
   vec2 shadow = texelFetch(shadowMap, pixel, 0).rg;
-  values = vec4(shadow, hasStatus ? texelFetch(statusMap, pixel, 0).r : 1.0, 1.0);
+  values = vec4(shadow, hasStatus ? texelFetch(statusMap, pixel, 0).a : 1.0, 1.0);
 }`;
 
 const canvas = document.getElementById("view") as HTMLCanvasElement;
@@ -97,7 +97,8 @@ function frame(index: number, debug = false): Record<string, number> {
     gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, pixel);   // nothing left over from before
     const start = performance.now();
     shadows.render(renderer, world.scene, world.camera);
-    compositor.render(renderer, shadows, debug);
+    if (debug) compositor.render(renderer, shadows);
+    else shadows.present(renderer);
     gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, pixel);
     times[name] = performance.now() - start;
   });
@@ -155,7 +156,9 @@ function values(name: string): number[] {
 
 /** Draw one renderer's latest frame to the canvas (debug: Fig. 4.1's recomputed pixels in red). */
 function show(name: string, debug = false): void {
-  compositor.render(renderer, current().renderers.get(name)!, debug);
+  const shadows = current().renderers.get(name)!;
+  if (debug) compositor.render(renderer, shadows);
+  else shadows.present(renderer);
 }
 
 const api = { setup, frame, compare, values, show, ready: true };

@@ -7,9 +7,10 @@
 // reused values (amortized), so the blur of repeated bilinear resampling cannot build up (4.3.3).
 import { RawShaderMaterial, Texture, Matrix4 } from "three";
 import { PcssShadow } from "../pcss";
+import { SHADE_GLSL } from "./composite";
 import { STATUS } from "./history";
 import { REPROJECT_GLSL, Reconstruction } from "./reproject";
-import { screenMaterial } from "./fullscreen";
+import { screenMaterial } from "../common/fullscreen";
 
 export interface RefreshOptions {
   /** tile side, pixels */
@@ -38,10 +39,11 @@ uniform sampler2D gNormal;
 uniform sampler2D movementMap;
 uniform int movementMaxLevel;
 uniform bool anyMoving;             // false: the movement map is empty (nothing on the moving layer)
-uniform int clock;
+uniform float refreshSlot;         // clock mod REFRESH_PERIOD
 uniform float refreshBlend;
+${SHADE_GLSL}
 layout(location = 0) out vec2 history;
-layout(location = 1) out float status;
+layout(location = 1) out vec4 color;   // shaded; alpha: the status
 
 // Whether a set texel of the movement map at a level touches the disk of a radius (texels of level 0)
 // around a centre: the texels under the disk's bounding square are fetched, those the disk misses skipped.
@@ -80,11 +82,14 @@ bool movingNearby(vec3 lc) {
   return true;
 }
 
-// global clock: tile t is due when its slot comes round; neighbouring tiles get different slots
-bool refreshDue(ivec2 pixel) {
+// global clock: tile t is due when its slot comes round; neighbouring tiles get different slots. In float
+// (exact for these small integers): SwiftShader emulates integer division lane by lane, which cost
+// ≈ 5 ms a frame here.
+bool refreshDue() {
 #if TILED_REFRESH
-  ivec2 tile = pixel / REFRESH_TILE;
-  return (tile.x * 5 + tile.y * 3) % REFRESH_PERIOD == clock % REFRESH_PERIOD;
+  vec2 tile = floor(gl_FragCoord.xy * (1.0 / float(REFRESH_TILE)));
+  float slot = dot(tile, vec2(5.0, 3.0));
+  return slot - float(REFRESH_PERIOD) * floor((slot + 0.5) / float(REFRESH_PERIOD)) == refreshSlot;
 #else
   return false;
 #endif
@@ -93,20 +98,22 @@ bool refreshDue(ivec2 pixel) {
 void main() {
   ivec2 pixel = ivec2(gl_FragCoord.xy);
   vec4 surface = texelFetch(gPosition, pixel, 0);
-  if (surface.w <= 0.0) { history = vec2(1.0, 0.0); status = ${STATUS.reused.toFixed(1)}; return; }
+  if (surface.w <= 0.0) { history = vec2(1.0, 0.0); color = vec4(SKY.rgb, ${STATUS.reused.toFixed(1)}); return; }
+  vec3 normal = texelFetch(gNormal, pixel, 0).xyz;   // for shading, and for PCSS where it runs
 #if LIGHT_MOVED
   // nothing can be reused: plain PCSS, marked so that nothing is reused next frame either
-  history = vec2(pcssShadow(surface.xyz, texelFetch(gNormal, pixel, 0).xyz), -surface.w);
-  status = ${STATUS.recomputed.toFixed(1)};
+  float value = pcssShadow(surface.xyz, normal);
+  history = vec2(value, -surface.w);
+  float status = ${STATUS.recomputed.toFixed(1)};
 #else
-  // the reuse path touches only the G-buffer's position, the history and, if something moves, the movement map
+  // the reuse path touches only the G-buffer, the history and, if something moves, the movement map
   bool moving = anyMoving && movingNearby(pcssLightCoords(surface.xyz));
   float value = 1.0;
   bool reused = !moving && reproject(surface.xyz, value);
-  bool refresh = reused && refreshDue(pixel);
-  status = ${STATUS.reused.toFixed(1)};
+  bool refresh = reused && refreshDue();
+  float status = ${STATUS.reused.toFixed(1)};
   if (!reused || refresh) {
-    float fresh = pcssShadow(surface.xyz, texelFetch(gNormal, pixel, 0).xyz);
+    float fresh = pcssShadow(surface.xyz, normal);
     value = refresh ? mix(value, fresh, refreshBlend) : fresh;
     status = refresh ? ${STATUS.refreshed.toFixed(1)} : ${STATUS.recomputed.toFixed(1)};
   }
@@ -115,6 +122,7 @@ void main() {
 #endif
   history = vec2(value, moving ? -surface.w : surface.w);
 #endif
+  color = vec4(shade(surface.xyz, normal, value).rgb, status);
 }`;
 
 /**
@@ -135,8 +143,9 @@ export function temporalResolveMaterial(pcss: PcssShadow, reconstruction: Recons
     cameraMoved: { value: false },
     depthTolerance: { value: 0.02 },
     sharpEdge: { value: 1 },
-    clock: { value: 0 },
+    refreshSlot: { value: 0 },
     refreshBlend: { value: refresh?.blend ?? 0 },
+    lightPosition: { value: pcss.camera.position },
   };
   return screenMaterial(FRAGMENT(pcss), uniforms, {
     RECONSTRUCTION_CATMULL_ROM: Number(reconstruction === "catmull-rom"),

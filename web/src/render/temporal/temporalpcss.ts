@@ -3,8 +3,9 @@
 // can reach them; PCSS runs only for the rest. Moving objects are those on MOVING_LAYER (see setMoving).
 import { Camera, Matrix4, Object3D, Scene, Texture, WebGLRenderer } from "three";
 import { MOVING_LAYER, PcssOptions, PcssShadow } from "../pcss";
-import { FullscreenPass } from "./fullscreen";
-import { GBuffer } from "./gbuffer";
+import { FullscreenPass } from "../common/fullscreen";
+import { GBuffer } from "../common/gbuffer";
+import { present } from "./composite";
 import { HistoryBuffers } from "./history";
 import { MovementOrder, MovementShadowPass } from "./movementmap";
 import { ShadowRenderer } from "./pcssframe";
@@ -16,7 +17,7 @@ export type ErrorControl = "tiled-refresh" | "catmull-rom";
 export interface TemporalPcssOptions extends PcssOptions {
   errorControl?: ErrorControl;
   refresh?: Partial<RefreshOptions>;
-  /** relative depth difference under which a reprojected history value counts as the same surface */
+  /** relative depth difference under which a reprojected history value counts as the same surface, in (0, 1) */
   depthTolerance?: number;
   /** the largest spread of shadow values a reprojection filter may resample (reproject.ts) */
   sharpEdge?: number;
@@ -46,14 +47,23 @@ export class TemporalPcss implements ShadowRenderer {
   private readonly lightViewProjection = new Matrix4();
   private readonly previousLightViewProjection = new Matrix4();
   private frames = 0;
+  private readonly refreshPeriod: number;
 
   constructor(width: number, height: number, options: TemporalPcssOptions) {
     const { errorControl = "tiled-refresh", depthTolerance = 0.02, sharpEdge = 0.15, movementOrder, ablation = {} } = options;
+    if (!(depthTolerance > 0 && depthTolerance < 1)) {
+      // the history marks moving values by a negative depth, which must never pass the depth test
+      throw new RangeError(`TemporalPcss: depthTolerance must lie in (0, 1), got ${depthTolerance}`);
+    }
     this.pcss = new PcssShadow(options);
     this.gbuffer = new GBuffer(width, height);
     this.movement = new MovementShadowPass(this.pcss.mapSize, movementOrder);
     this.history = new HistoryBuffers(width, height);
     const refresh = errorControl === "tiled-refresh" ? { ...DEFAULT_REFRESH, ...options.refresh } : null;
+    if (refresh && !(Number.isInteger(refresh.tile) && refresh.tile > 0 && Number.isInteger(refresh.period) && refresh.period > 0)) {
+      throw new RangeError(`TemporalPcss: refresh tile and period must be positive integers, got ${refresh.tile}, ${refresh.period}`);
+    }
+    this.refreshPeriod = refresh?.period ?? 1;
     const reconstruction = errorControl === "catmull-rom" ? "catmull-rom" : "bilinear";
     this.material = temporalResolveMaterial(this.pcss, reconstruction, refresh, ablation);
     this.lightMovedMaterial = temporalResolveMaterial(this.pcss, reconstruction, refresh, ablation, true);
@@ -70,6 +80,8 @@ export class TemporalPcss implements ShadowRenderer {
   get shadow(): Texture { return this.history.latest; }
   get status(): Texture { return this.history.latestStatus; }
 
+  present(renderer: WebGLRenderer): void { present(renderer, this.history.latestTarget, 1); }
+
   render(renderer: WebGLRenderer, scene: Scene, camera: Camera): void {
     const { pcss, material } = this;
     const u = material.uniforms;
@@ -84,7 +96,7 @@ export class TemporalPcss implements ShadowRenderer {
     this.viewProjection.multiplyMatrices(camera.projectionMatrix, camera.matrixWorldInverse);
     u.cameraMoved.value = !this.viewProjection.equals(u.previousViewProjection.value);
     u.historyMap.value = this.history.previous;
-    u.clock.value = this.frames;
+    u.refreshSlot.value = this.frames % this.refreshPeriod;
     this.fullscreen.render(renderer, lightMoved ? this.lightMovedMaterial : material, this.history.current);
 
     u.previousViewProjection.value.copy(this.viewProjection);

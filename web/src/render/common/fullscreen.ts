@@ -1,5 +1,6 @@
-// The screen-space passes (shadow resolve, composite, readback): three's FullScreenQuad (one
-// triangle over the viewport) drawn with a raw GLSL3 material.
+// Screen-space passes (PCSS, the temporal resolve, composite, readback): three's FullScreenQuad (one
+// triangle over the viewport) drawn with a raw GLSL3 material. Nothing is cleared first: every pass
+// writes each pixel of its target.
 import { GLSL3, RawShaderMaterial, WebGLRenderTarget, WebGLRenderer } from "three";
 import { FullScreenQuad } from "three/examples/jsm/postprocessing/Pass.js";
 
@@ -13,9 +14,12 @@ export class FullscreenPass {
 
   /** Run `material` once per pixel of `target` (null: the canvas). */
   render(renderer: WebGLRenderer, material: RawShaderMaterial, target: WebGLRenderTarget | null): void {
+    const { autoClear } = renderer;
     this.quad.material = material;
     renderer.setRenderTarget(target);
+    renderer.autoClear = false;
     this.quad.render(renderer);
+    renderer.autoClear = autoClear;
   }
 
   dispose(): void {
