@@ -39,10 +39,38 @@ export interface Selection {
   id: number;
 }
 
+/** A polygon's texture (issue 11): texel (i, j) of its PNG (column i, row j, row 0 first) has its
+ * centre at origin + (i + 0.5) / t u + (j + 0.5) / t v, t = texels_per_metre. `version` names the
+ * stored image: a new one for each texturing or brush stroke, the earlier one again after undo. */
+export interface TextureRecord {
+  polygon: number;
+  version: number;
+  origin: Vec3;
+  u: Vec3;
+  v: Vec3;
+  texels_per_metre: number;
+  width: number;
+  height: number;
+  /** The shots its texels come from. */
+  sources: number[];
+  /** After a brush stroke: texels under it that its shot does not see (they keep their source). */
+  unreached?: number;
+}
+
+/** A shot that sees a polygon: its false colour in the source mask ("#rrggbb") and how many texels
+ * it gives now. */
+export interface TextureSource {
+  shot: number;
+  colour: string;
+  texels: number;
+}
+
 export interface Model {
   planes: Plane[];
   polygons: Polygon[];
   segments: Segment[];
+  /** The textured polygons' textures (absent from servers without texturing). */
+  textures?: TextureRecord[];
   /** Every polygon's label by id: its own, or the one derived from its geometry and hierarchy. */
   labels: Record<string, string>;
   selection: Selection | null;
@@ -147,6 +175,30 @@ export interface PlaneCandidates {
   candidates: PlaneCandidate[];
   threshold: number;
   guidance: { colour: GuidanceColour; reason: string };
+  /** How many shots the polygon is defined in (1 + the further views sent). */
+  shots?: number;
+  /** With further views: the DLT corners (world) and the largest reprojection residual. */
+  triangulated?: { corners: Vec3[]; residual_px: number } | null;
+}
+
+/** The polygon placed in one shot (undistorted pixels, corners in the first view's order). */
+export interface ShotPlacement {
+  shot: number;
+  points: Vec2[];
+}
+
+/** A placement of a polygon proposed in a further shot (thesis 6.5.2). */
+export interface Suggestion {
+  corners: Vec2[];
+  score: number;
+  colour: number;
+  snapped: boolean[];
+}
+
+export interface Suggestions {
+  suggestions: Suggestion[];
+  /** The plain projection of the polygon's provisional corners (null: behind the shot). */
+  projection: Vec2[] | null;
 }
 
 export type Operation = { op: string } & Record<string, unknown>;
@@ -182,8 +234,25 @@ export class Api {
   }
   shotImageUrl(id: number, maxSide: number): string { return `${this.base}/api/shots/${id}/image?max_side=${maxSide}`; }
   snapOnShot(id: number, points: Vec2[]): Promise<SnapResult> { return this.json("POST", `/api/shots/${id}/snap`, { points }); }
-  planesOnShot(id: number, points: Vec2[]): Promise<PlaneCandidates> {
-    return this.json("POST", `/api/shots/${id}/planes`, { points });
+  /** Planes for a sketch on shot `id`: with further `views` (multi-shot), on an existing polygon's `plane` (6.4.3). */
+  planesOnShot(id: number, points: Vec2[], views: ShotPlacement[] = [], plane: number | null = null): Promise<PlaneCandidates> {
+    return this.json("POST", `/api/shots/${id}/planes`, { points, ...(views.length ? { views } : {}), ...(plane === null ? {} : { plane }) });
+  }
+  /** Suggestions for the polygon of `views` in shot `id`, on a known plane or segment's plane if given. */
+  suggestOnShot(id: number, views: ShotPlacement[], on: { plane?: number; segment?: number } = {}): Promise<Suggestions> {
+    return this.json("POST", `/api/shots/${id}/suggest`, { views, ...on });
+  }
+  /** The shot's LSD line segments, [x1, y1, x2, y2, width] in undistorted pixels. */
+  shotSegments(id: number): Promise<{ segments: number[][] }> { return this.json("GET", `/api/shots/${id}/segments`); }
+
+  /** A polygon's texture image (`kind` "image") or its source mask in false colour ("mask"), as PNG. */
+  async textureImage(polygon: number, version: number, kind: "image" | "mask"): Promise<Blob> {
+    const reply = await this.request("GET", `/api/textures/${polygon}/${kind}?version=${version}`);
+    return reply.blob();
+  }
+  /** The shots that see a polygon, best first, with their mask colours. */
+  textureSources(polygon: number): Promise<{ polygon: number; version: number; sources: TextureSource[] }> {
+    return this.json("GET", `/api/textures/${polygon}/sources`);
   }
 
   log(after = 0): Promise<LogEntry[]> { return this.json("GET", `/api/log?after=${after}`); }

@@ -17,9 +17,14 @@ const ENTRIES: [string, string][] = [
   ["L", "flip the selected polygon onto the plane of the polygon or segment clicked next"],
   ["T, then W / E", "transform the selected polygon's component: drag the gizmo to move (W) or rotate (E)"],
   ["S / Escape", "back to selecting; Escape again leaves plane view"],
+  ["B", "brush the selected textured polygon: drag to repaint it from the shot picked in the Brush panel (in a shot: from its photo); B or Escape stops"],
+  ["[ / ]", "brush radius smaller / larger"],
   ["Delete", "delete the selected polygon (and its side faces)"],
   ["F", "frame the whole model"],
   ["Ctrl+Z / Ctrl+Shift+Z", "undo / redo"],
+  ["Photos panel", "fly to a shot (picker, ◀ ▶, neighbours); sketch on its photo: click corners, Enter snaps them to the photo's lines"],
+  ["another shot while sketching", "the polygon's suggestions there: click one to pick it, X skips them (then sketch it by hand); three shots make it green"],
+  ["drag a handle in a shot", "move the selected polygon's vertex on its plane; its edges snap to the photo's lines"],
   ["?", "this help"],
 ];
 

@@ -14,13 +14,15 @@ export interface PanelActions {
   planeView: PlaneView;
 }
 
-export function mountPanels(actions: PanelActions): void {
+/** `more`: controls shown under the properties for the selected polygons (the texture actions). */
+export function mountPanels(actions: PanelActions, more?: (polygons: number[]) => HTMLElement): void {
   const { store } = actions;
   const properties = document.getElementById("properties")!;
   const outliner = document.getElementById("outliner")!;
   const history = document.getElementById("history")!;
   store.onModel(() => {
-    properties.replaceChildren(h("h2", {}, "Properties"), propertiesOf(actions));
+    properties.replaceChildren(h("h2", {}, "Properties"), propertiesOf(actions),
+      ...(more ? [more(store.selectedPolygonIds())] : []));
     outliner.replaceChildren(h("h2", {}, "Polygons"), hierarchy(store));
     history.replaceChildren(h("h2", {}, "History"), historyList(store));
   });

@@ -15,11 +15,22 @@ const SELECTED = new THREE.Color(0xff9d2e);
 const HOVERED = new THREE.Color(0xffe0a8);
 const OUTLINE = 0x20242a;
 const OUTLINE_SELECTED = 0xff7a00;
+const WHITE = new THREE.Color(0xffffff);
+
+/** A picture on a polygon's face (texturelayer.ts): the texture and the texture coordinates of a world point. */
+export interface FaceTexture {
+  map: THREE.Texture;
+  uvOf(point: Vec3): Vec2;
+}
 
 interface PolygonObject {
   mesh: THREE.Mesh;
   outline: THREE.Group;
   base: THREE.Color;
+  /** The label's colour, and the rings' corners in the order of the mesh's vertices (for texture coordinates). */
+  label: THREE.Color;
+  corners: Vec3[];
+  textured: boolean;
 }
 
 /** All polygons of a model, positioned relative to `origin` so float32 keeps millimetres. */
@@ -28,6 +39,8 @@ export class PolygonLayer {
   private objects = new Map<number, PolygonObject>();
   private selected: readonly number[] = [];
   private hovered: number | null = null;
+  /** The picture each polygon shows instead of its label colour (set by texturelayer.ts); null: none. */
+  textureOf: (polygon: number) => FaceTexture | null = () => null;
 
   constructor(private readonly origin: THREE.Vector3) {}
 
@@ -41,7 +54,15 @@ export class PolygonLayer {
       const object = buildPolygon(polygon, model.labels[polygon.id] ?? polygon.label, this.origin);
       this.objects.set(polygon.id, object);
       this.group.add(object.mesh, object.outline);
+      const face = this.textureOf(polygon.id);
+      if (face) dress(object, face);
     }
+    this.highlight(this.selected, this.hovered);
+  }
+
+  /** Put on or take off the pictures `textureOf` names now (an image loaded, the colouring changed). */
+  applyTextures(): void {
+    for (const [id, object] of this.objects) dress(object, this.textureOf(id));
     this.highlight(this.selected, this.hovered);
   }
 
@@ -53,7 +74,8 @@ export class PolygonLayer {
     for (const [id, object] of this.objects) {
       const isSelected = selected.includes(id);
       const material = object.mesh.material as THREE.MeshLambertMaterial;
-      const color = isSelected ? SELECTED : id === hovered ? HOVERED : null;
+      // a picture keeps its colours (a mask's false colours must match their legend): its outline shows the selection
+      const color = object.textured ? null : isSelected ? SELECTED : id === hovered ? HOVERED : null;
       material.color.copy(color ? object.base.clone().lerp(color, 0.7) : object.base);
       // the selected outline draws over everything, so it stays visible behind other faces
       object.outline.renderOrder = isSelected ? 2 : 0;
@@ -106,7 +128,27 @@ function buildPolygon(polygon: Polygon, label: string, origin: THREE.Vector3): P
     );
     outline.add(line);
   }
-  return { mesh, outline, base };
+  return { mesh, outline, base, label: base, corners: rings3d.flat(), textured: false };
+}
+
+/** Show `face`'s picture on the polygon (unlit: a photo carries its own light, and false colours stay
+ * exact), or its label colour again (lit, as built). */
+function dress(object: PolygonObject, face: FaceTexture | null): void {
+  const old = object.mesh.material as THREE.MeshLambertMaterial;
+  if (face ? old.map === face.map : !object.textured) return; // as it is (one record per image)
+  const shared = { side: old.side, polygonOffset: true, polygonOffsetFactor: old.polygonOffsetFactor,
+    polygonOffsetUnits: old.polygonOffsetUnits };
+  old.dispose();
+  const geometry = object.mesh.geometry;
+  if (face) {
+    geometry.setAttribute("uv", new THREE.Float32BufferAttribute(object.corners.flatMap((p) => face.uvOf(p)), 2));
+    object.mesh.material = new THREE.MeshBasicMaterial({ ...shared, map: face.map });
+  } else {
+    geometry.deleteAttribute("uv");
+    object.mesh.material = new THREE.MeshLambertMaterial({ ...shared, color: object.label.clone() });
+  }
+  object.textured = face !== null;
+  object.base = face ? WHITE : object.label;
 }
 
 /** Triangle indices over the outer ring followed by the holes, found in the plane's 2D frame.

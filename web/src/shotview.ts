@@ -12,6 +12,8 @@ const SVG = "http://www.w3.org/2000/svg";
 export class ShotView {
   /** The shot shown, or null in the free 3D view. */
   shot: Shot | null = null;
+  /** The server's camera of that shot (rays through its photo: the texture brush); null in the 3D view. */
+  placed: ShotCamera | null = null;
   readonly camera = new THREE.PerspectiveCamera();
   /** What tools draw on the photo, in its pixels (viewBox 0 0 width height). */
   readonly drawing: SVGSVGElement;
@@ -21,6 +23,10 @@ export class ShotView {
   private flight = 0;
   private landed: (() => void) | null = null;   // resolves the flight under way
   private listeners: (() => void)[] = [];
+  private landedListeners: (() => void)[] = [];
+  private layers = new Map<string, SVGGElement>();
+  /** Whether the flight has ended at the shot and its photo is shown. */
+  landedAt = false;
   opacity = 0.75;
 
   constructor(private readonly viewport: Viewport, private readonly api: Api) {
@@ -35,7 +41,25 @@ export class ShotView {
     new ResizeObserver(() => this.fit()).observe(viewport.container);
   }
 
+  /** Called when another shot is entered (the flight starts) or the shot view is left. */
   onChange(listener: () => void): void { this.listeners.push(listener); }
+
+  /** Called once the flight has landed and the photo shows (what is drawn on it can be placed). */
+  onLanded(listener: () => void): void { this.landedListeners.push(listener); }
+
+  /** A group of the drawing for one tool, stacked by `z` (lower first), made on first use. */
+  layer(name: string, z: number): SVGGElement {
+    let group = this.layers.get(name);
+    if (!group) {
+      group = document.createElementNS(SVG, "g");
+      group.setAttribute("class", `layer-${name}`);
+      group.dataset.z = String(z);
+      const above = [...this.layers.values()].find((other) => Number(other.dataset.z) > z);
+      this.drawing.insertBefore(group, above ?? null);
+      this.layers.set(name, group);
+    }
+    return group;
+  }
 
   get active(): boolean { return this.shot !== null; }
 
@@ -47,6 +71,8 @@ export class ShotView {
     const start = { position: from.position.clone(), quaternion: from.quaternion.clone(), projection: from.projectionMatrix.clone() };
     if (!this.restoreView) this.restoreView = this.viewport.saveView();
     this.shot = shot;
+    this.placed = placed;
+    this.landedAt = false;
     this.showOverlay(false);
     this.exact.fromArray(placed.projection.flat()).transpose(); // row-major rows -> three's column-major
     const target = this.pose(placed);
@@ -59,7 +85,10 @@ export class ShotView {
     this.fit();
     this.showOverlay(true);
     await this.photo.decode().catch(() => undefined); // a missing photo leaves the 3D view showing
+    if (this.shot !== shot) return;
+    this.landedAt = true;
     this.viewport.requestRender();
+    this.landedListeners.forEach((listener) => listener());
   }
 
   /** Back to the free 3D view the shot view was entered from. */
@@ -67,6 +96,8 @@ export class ShotView {
     if (!this.shot) return;
     this.land();
     this.shot = null;
+    this.placed = null;
+    this.landedAt = false;
     this.showOverlay(false);
     this.viewport.controls.enabled = true;
     this.restoreView?.();
