@@ -9,6 +9,7 @@ import io
 import json
 import os
 import subprocess
+import time
 import zipfile
 from pathlib import Path
 
@@ -186,3 +187,29 @@ def test_the_server_gives_textures_their_masks_and_sources(textured):
     bundle = client.get("/api/export", params={"format": "obj"})
     names = zipfile.ZipFile(io.BytesIO(bundle.content)).namelist()
     assert any(n.endswith("_atlas0.png") for n in names)
+
+
+def test_texturing_runs_as_a_job_with_progress_and_reports_a_refusal(textured):
+    truth, _ = textured
+    client = TestClient(create_app(truth.path))
+    before = {r["polygon"]: r["version"] for r in client.get("/api/model").json()["textures"]}
+    pid = max(before)
+    job = client.post("/api/jobs/ops", json={"op": "texture_polygons", "polygons": [pid], "texels_per_metre": 20})
+    assert job.status_code == 200 and job.json()["kind"] == "edit"
+    for _ in range(600):
+        state = client.get(f"/api/jobs/{job.json()['id']}").json()
+        if state["state"] in ("done", "failed"):
+            break
+        time.sleep(0.05)
+    assert state["state"] == "done", state
+    assert state["result"]["op"] == "texture_polygons" and pid in state["result"]["changed"]["texture"]
+    after = {r["polygon"]: r for r in client.get("/api/model").json()["textures"]}
+    assert after[pid]["version"] != before[pid] and after[pid]["texels_per_metre"] == 20
+    assert client.get("/api/history").json()["undo"][-1]["op"] == "texture_polygons"
+    refused = client.post("/api/jobs/ops", json={"op": "texture_polygons", "texels_per_metre": -3}).json()
+    for _ in range(200):
+        refused = client.get(f"/api/jobs/{refused['id']}").json()
+        if refused["state"] in ("done", "failed"):
+            break
+        time.sleep(0.05)
+    assert refused["state"] == "failed" and "texels_per_metre" in refused["error"]

@@ -102,7 +102,8 @@ export interface Settings {
 }
 
 /** A background job (reconstructing a cloud into a new project), as the server reports it. */
-export interface Job {
+/** A background job (reconstruction, or a long edit); `result` by kind. */
+export interface Job<R = ReconstructResult> {
   id: number;
   kind: string;
   state: "queued" | "running" | "done" | "failed";
@@ -110,9 +111,13 @@ export interface Job {
   fraction: number;
   started: number;
   finished: number | null;
-  result: { project: string; polygons: number; closed: boolean } | null;
+  result: R | null;
   error: string | null;
 }
+
+export interface ReconstructResult { project: string; polygons: number; closed: boolean }
+/** What an edit run as a job leaves: the record ids it changed, by kind. */
+export interface EditResult { op: string; seq: number; changed: Record<string, number[]>; seconds: number }
 
 /** One entry of the project's interaction log; `at` in unix seconds. */
 export interface LogEntry {
@@ -258,7 +263,9 @@ export class Api {
   log(after = 0): Promise<LogEntry[]> { return this.json("GET", `/api/log?after=${after}`); }
   projects(): Promise<Projects> { return this.json("GET", "/api/projects"); }
   openProject(name: string): Promise<Model> { return this.json("POST", "/api/projects/open", { name }); }
-  job(id: number): Promise<Job> { return this.json("GET", `/api/jobs/${id}`); }
+  job<R = ReconstructResult>(id: number): Promise<Job<R>> { return this.json("GET", `/api/jobs/${id}`); }
+  /** An edit as a background job with progress (texturing); GET the model once it is done. */
+  startOp(operation: Operation): Promise<Job<EditResult>> { return this.json("POST", "/api/jobs/ops", operation); }
   /** Reconstruct a cloud under the server's data root (a path relative to it). */
   reconstruct(path: string): Promise<Job> { return this.json("POST", "/api/jobs/reconstruct", { path }); }
   /** Upload a cloud file and reconstruct it. */

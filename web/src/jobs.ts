@@ -104,45 +104,8 @@ export class OpenCloudDialog {
     this.busy(false);
   }
 
-  /** Resolves with the job's final snapshot, streamed over its WebSocket (polled if that fails). */
   private follow(job: Job): Promise<Job> {
-    if (job.state === "done" || job.state === "failed") return Promise.resolve(job);
-    return new Promise((resolve) => {
-      let last = job;
-      let settled = false;
-      const finish = (final: Job) => { if (!settled) { settled = true; resolve(final); } };
-      const poll = async () => {
-        while (!settled) {
-          try {
-            last = await this.api.job(job.id);
-            this.update(last);
-            if (last.state === "done" || last.state === "failed") return finish(last);
-          } catch (error) {
-            return finish({ ...last, state: "failed", error: `lost the job: ${String(error)}` });
-          }
-          await new Promise((wait) => setTimeout(wait, POLL_MS));
-        }
-      };
-      let socket: WebSocket;
-      try {
-        socket = new WebSocket(this.api.progressUrl(job.id));
-      } catch {
-        void poll();
-        return;
-      }
-      socket.addEventListener("message", (event) => {
-        const message = JSON.parse(String(event.data)) as Partial<Job>;
-        if (message.state === undefined) {                      // {"error": "no job N"}
-          finish({ ...last, state: "failed", error: message.error ?? "unknown job" });
-          return;
-        }
-        last = { ...last, ...message } as Job;
-        this.update(last);
-        if (last.state === "done" || last.state === "failed") finish(last);
-      });
-      // the socket closes after the last state; closing any earlier falls back to polling
-      socket.addEventListener("close", () => { if (!settled) void poll(); });
-    });
+    return followJob(this.api, job, (latest) => this.update(latest));
   }
 
   private update(job: Job): void {
@@ -170,4 +133,46 @@ export class OpenCloudDialog {
   private busy(on: boolean): void {
     this.starts.forEach((button) => (button.disabled = on));
   }
+}
+
+/** Resolves with the job's final snapshot, streamed over its WebSocket (polled if that fails);
+ * `update` hears every state on the way. */
+export function followJob<R>(api: Api, job: Job<R>, update: (job: Job<R>) => void): Promise<Job<R>> {
+  if (job.state === "done" || job.state === "failed") return Promise.resolve(job);
+  return new Promise((resolve) => {
+    let last = job;
+    let settled = false;
+    const finish = (final: Job<R>) => { if (!settled) { settled = true; resolve(final); } };
+    const poll = async () => {
+      while (!settled) {
+        try {
+          last = await api.job<R>(job.id);
+          update(last);
+          if (last.state === "done" || last.state === "failed") return finish(last);
+        } catch (error) {
+          return finish({ ...last, state: "failed", error: `lost the job: ${String(error)}` });
+        }
+        await new Promise((wait) => setTimeout(wait, POLL_MS));
+      }
+    };
+    let socket: WebSocket;
+    try {
+      socket = new WebSocket(api.progressUrl(job.id));
+    } catch {
+      void poll();
+      return;
+    }
+    socket.addEventListener("message", (event) => {
+      const message = JSON.parse(String(event.data)) as Partial<Job<R>>;
+      if (message.state === undefined) {                      // {"error": "no job N"}
+        finish({ ...last, state: "failed", error: message.error ?? "unknown job" });
+        return;
+      }
+      last = { ...last, ...message } as Job<R>;
+      update(last);
+      if (last.state === "done" || last.state === "failed") finish(last);
+    });
+    // the socket closes after the last state; closing any earlier falls back to polling
+    socket.addEventListener("close", () => { if (!settled) void poll(); });
+  });
 }

@@ -2,7 +2,8 @@
 // selection's properties (busy while the server works, its refusal shown in place), the surface
 // colouring among the view options (texture, source mask, label colours), and the brush: a toolbar
 // button (B) and a panel with the radius and the polygon's sources in their mask colours.
-import type { Shot, TextureSource } from "./api";
+import type { EditResult, Job, Operation, Shot, TextureSource } from "./api";
+import { followJob } from "./jobs";
 import { h } from "./dom";
 import { MAX_RADIUS, MIN_RADIUS, type TextureBrush } from "./texturebrush";
 import { SURFACE_COLOURINGS, type SurfaceColouring, type TextureLayer, textureRecord } from "./texturelayer";
@@ -143,8 +144,9 @@ class TextureActions {
     click: () => void this.run(null) }, "Texture all");
   private readonly info = h("p", { id: "texture-info", class: "muted" });
   private readonly busyText = h("span", {});
-  // indeterminate: one request, done when it answers
-  private readonly busy = h("div", { id: "texture-busy", role: "status", hidden: true }, this.busyText, h("progress", {}));
+  // the server's job: its stage and fraction, streamed
+  private readonly bar = h("progress", { id: "texture-progress", max: "1", value: "0" });
+  private readonly busy = h("div", { id: "texture-busy", role: "status", hidden: true }, this.busyText, this.bar);
   private readonly error = h("div", { id: "texture-error", class: "error", role: "alert", hidden: true });
   private readonly element = h("div", { id: "texture-actions" },
     h("h2", {}, "Texture"),
@@ -154,11 +156,8 @@ class TextureActions {
   private polygons: number[] = [];
   private running = false;
   private available = false;   // the project has photos
-  private lastError = "";
 
-  constructor(private readonly store: Store) {
-    store.onStatus((text, kind) => { if (kind === "error") this.lastError = text; });
-  }
+  constructor(private readonly store: Store) {}
 
   setAvailable(available: boolean): void {
     this.available = available;
@@ -192,26 +191,50 @@ class TextureActions {
     this.showError("");
     const began = performance.now();
     const what = `texturing ${plural(ids.length)} at ${texels} texels per metre`;
-    const tick = () => { this.busyText.textContent = `${what}… ${((performance.now() - began) / 1000).toFixed(0)} s `; };
+    let stage = "starting";
+    const tick = () => {
+      this.busyText.textContent = `${what}: ${stage}, ${((performance.now() - began) / 1000).toFixed(0)} s `;
+    };
+    this.bar.value = 0;
     tick();
     this.busy.hidden = false;
     const timer = window.setInterval(tick, 500);
     this.render(this.polygons);
-    this.lastError = "";
-    // left out, "polygons" means all of them
-    const ok = await this.store.apply({ op: "texture_polygons", ...(polygons ? { polygons } : {}),
-      texels_per_metre: texels });
+    // left out, "polygons" means all of them; a job, so its progress shows while the server works
+    const failure = await this.textureJob({ op: "texture_polygons", ...(polygons ? { polygons } : {}),
+      texels_per_metre: texels }, (job) => {
+      stage = job.stage || job.state;
+      this.bar.value = job.fraction;
+      tick();
+    });
     window.clearInterval(timer);
     this.running = false;
     this.busy.hidden = true;
     const seconds = ((performance.now() - began) / 1000).toFixed(1);
     const done = ids.filter((id) => textureRecord(this.store.model, id)).length;
-    if (!ok) this.showError(this.lastError || "texturing failed");
+    if (failure !== null) {
+      this.showError(failure);
+      this.store.status(failure, "error");
+    }
     else if (done < ids.length) {
       this.store.status(`textured ${done} of ${plural(ids.length)} in ${seconds} s: no shot sees the others`);
     }
     else this.store.status(`textured ${plural(ids.length)} in ${seconds} s`);
     this.render(this.polygons);
+  }
+
+  /** Run `operation` as a server job, then show the model it left; null, or why it failed. */
+  private async textureJob(operation: Operation, update: (job: Job<EditResult>) => void): Promise<string | null> {
+    let job: Job<EditResult>;
+    try {
+      job = await this.store.api.startOp(operation);
+    } catch (error) {
+      return error instanceof Error ? error.message : String(error);
+    }
+    const final = await followJob(this.store.api, job, update);
+    if (final.state !== "done") return final.error ?? "texturing failed";
+    await this.store.load();
+    return null;
   }
 
   private showError(text: string): void {

@@ -121,9 +121,19 @@ async function main() {
     const clicked = Date.now();
     await page.locator('#properties [data-action="texture"]').click();
     const busy = await page.locator("#texture-busy").isVisible();
+    // the server's job streams its stages to the panel while it works
+    const stages = new Set();
+    while (await page.locator("#texture-busy").isVisible()) {
+      stages.add((await page.locator("#texture-busy").textContent()).split(": ")[1]?.split(",")[0]);
+      await page.waitForTimeout(50);
+    }
     const textured = await expectServer("the polygon has a texture", (m) => recordOf(m) !== undefined);
     const record = recordOf(textured);
     if (!busy) throw new Error("the panel showed no busy state while texturing");
+    if (![...stages].some((stage) => ["visibility", "sampling", "blending"].includes(stage))) {
+      throw new Error(`the panel showed none of the server's stages: ${[...stages].join(", ")}`);
+    }
+    console.log(`texturing stages shown: ${[...stages].join(", ")}`);
     if (record.texels_per_metre !== task.texels) throw new Error(`textured at ${record.texels_per_metre} texels per metre, not ${task.texels}`);
     await page.waitForFunction(() => document.querySelector("#texture-busy").hidden);
     if (await page.locator("#texture-error").isVisible()) throw new Error(`error shown: ${await page.locator("#texture-error").textContent()}`);

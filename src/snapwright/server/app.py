@@ -168,6 +168,19 @@ def create_app(project: str | Path, *, data_root: str | Path | None = None,
         request = operation.model_dump(exclude_none=True)
         return model_reply(current().apply(request))
 
+    @app.post("/api/jobs/ops")
+    def post_op_job(operation: Operation) -> dict:
+        """The edit of POST /api/ops as a background job, for long ones (texturing): its stage and
+        fraction stream over /api/jobs/{id}/progress; its result is {"op", "seq", "changed",
+        "seconds"} (then GET /api/model), a refusal its error."""
+        request = operation.model_dump(exclude_none=True)
+        project = current()
+
+        def work(progress) -> dict:
+            return {"op": request["op"], **project.apply(request, progress)}
+
+        return server.jobs.start("edit", work).snapshot()
+
     @app.post("/api/undo")
     def undo() -> Response:
         return model_reply(current().undo())
