@@ -74,13 +74,17 @@ def test_the_texture_command_refuses_bad_input(textured, tmp_path, capsys):
     assert "no photo network" in capsys.readouterr().err
 
 
-def test_a_textured_glb_has_one_image_per_atlas_and_uvs_inside(textured):
-    truth, folder = textured
+def _building(truth):
     project = truth.open()
     try:
-        building = building_of_project(project)
+        return building_of_project(project)
     finally:
         project.close()
+
+
+def test_a_textured_glb_has_one_image_per_atlas_and_uvs_inside(textured):
+    truth, folder = textured
+    building = _building(truth)
     atlases = building.atlases()
     assert atlases is not None and len(building.textures) > 40
     path = folder / "house.glb"
@@ -113,11 +117,7 @@ def test_a_textured_glb_has_one_image_per_atlas_and_uvs_inside(textured):
 @pytest.mark.parametrize("suffix", [".glb", ".gltf"])
 def test_a_textured_gltf_passes_the_khronos_validator(textured, suffix):
     truth, folder = textured
-    project = truth.open()
-    try:
-        building = building_of_project(project)
-    finally:
-        project.close()
+    building = _building(truth)
     path = folder / f"validated{suffix}"
     export(building, path)
     assert (GLTF_VALIDATOR / "gltf-validator").is_dir(), "run `make test` (it installs the validator into .tools)"
@@ -131,11 +131,7 @@ def test_a_textured_gltf_passes_the_khronos_validator(textured, suffix):
 
 def test_a_textured_obj_reads_back_with_its_atlases(textured):
     truth, folder = textured
-    project = truth.open()
-    try:
-        building = building_of_project(project)
-    finally:
-        project.close()
+    building = _building(truth)
     path = folder / "house.obj"
     export(building, path)
     atlases = sorted(folder.glob("house_atlas*.png"))

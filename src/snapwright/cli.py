@@ -140,7 +140,7 @@ def _reconstruct(args: argparse.Namespace) -> None:
 def _project_create(args: argparse.Namespace) -> None:
     from snapwright.io import MESH_EXTENSIONS, PolygonMesh, read_any, read_cloud, read_mesh
     from snapwright.model import polygons_from_mesh
-    from snapwright.io.progress import progress_bar
+    from snapwright.io.progress import staged_progress
     from snapwright.model.project import Project
     from snapwright.recon import ReconstructParams
 
@@ -159,15 +159,7 @@ def _project_create(args: argparse.Namespace) -> None:
         return
     network = _network_for_project(args)
     cloud = network.cloud if network is not None else read_cloud(args.cloud, voxel=args.voxel, progress=True)
-    with progress_bar(100, "reconstructing", enabled=sys.stderr.isatty(), unit="%") as bar:
-        done = [0.0]
-
-        def advance(stage: str, fraction: float) -> None:
-            bar.update(max(0.0, 100 * fraction - done[0]))
-            done[0] = max(done[0], 100 * fraction)
-            if hasattr(bar, "set_postfix_str"):
-                bar.set_postfix_str(stage)
-
+    with staged_progress("reconstructing") as advance:
         project = Project.create(output, cloud, source=args.cloud,
                                  embed_cloud=network is not None or not args.reference_cloud, progress=advance,
                                  network=None if network is None else network.cache, **params)
@@ -285,7 +277,7 @@ TEXTURE_OPTIONS = {"texels_per_metre": "--texels-per-metre", "polygons": "--poly
 
 
 def _texture(args: argparse.Namespace) -> None:
-    from snapwright.io.progress import progress_bar
+    from snapwright.io.progress import staged_progress
     from snapwright.model.ops import EditError
     from snapwright.model.project import Project
 
@@ -296,15 +288,7 @@ def _texture(args: argparse.Namespace) -> None:
             request["polygons"] = args.polygons
         if args.no_shadows:
             request["shadows"] = False
-        with progress_bar(100, "texturing", enabled=sys.stderr.isatty(), unit="%") as bar:
-            done = [0.0]
-
-            def advance(stage: str, fraction: float) -> None:
-                bar.update(max(0.0, 100 * fraction - done[0]))
-                done[0] = max(done[0], 100 * fraction)
-                if hasattr(bar, "set_postfix_str"):
-                    bar.set_postfix_str(stage)
-
+        with staged_progress("texturing") as advance:
             try:
                 result = project.apply(request, progress=advance)
             except EditError as error:   # name the command line's option, not the op's argument
