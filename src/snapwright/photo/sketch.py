@@ -3,18 +3,20 @@
 Each sketched edge looks for LSD segments (:mod:`snapwright.photo.lines`) that are nearly parallel
 to it and close to it over part of its length; the best-supported line among them (collinear pieces
 of one broken image edge add up) replaces the edge, fitted by total least squares through the
-pieces. Two refinements of the thesis' rule, both measured on synthetic windows (issue 10):
+pieces (a piece counts as on a line when its middle is and it turns by at most 2 degrees, or when
+both its ends are and it turns by at most SHORT_TURN: a mullion splits a window's top edge into
+short pieces a few degrees apart). One refinement of the thesis' rule, measured on synthetic
+windows (issue 10): "nearly parallel" is relative to what the sketch can tell. An edge drawn with
+corners a few pixels off has an uncertain direction when it is short, and any line inside the
+edge's distance band is at most atan(2 x tolerance / length) off it, so a short edge accepts that
+much (a window seen obliquely has sides of 30-60 px, whose 10 px sketches are often more than 10
+degrees off).
 
-* "nearly parallel" is relative to what the sketch can tell: an edge drawn with corners a few
-  pixels off has an uncertain direction when it is short, and any line inside the edge's distance
-  band is at most atan(2 x tolerance / length) off it, so a short edge accepts that much (a window
-  seen obliquely has sides of 30-60 px, whose 10 px sketches are often more than 10 degrees off);
-* nested outlines: a window shows its outline, the frame's inner edge around the glass and often
-  a reveal edge, parallel lines a few pixels apart, and the sketch (up to 10 px off) is as often
-  nearer an inner one. Among lines of nearly the best support (NEST_SUPPORT of it) outside the
-  best one, by at most NEST_REACH of the distance tolerance, the outermost wins: the outline that
-  encloses the others. Less supported lines, or lines further out, never take over (so the
-  real photos' frame and surround edges, tests/test_photo_real.py, stay what they were).
+Nested outlines (the opening, the frame's inner edge round the glass, a reveal edge: parallel
+lines a few pixels apart) are left to the distance-weighted support: preferring the outermost
+raised the synthetic rate (6 % -> 22 %) but put a window sketched on a recessed pane's plane
+0.32 m off in the editor's multi-shot test, since the opening's outline lifted onto the pane's
+plane lands beside the pane.
 
 Corners become the intersections of consecutive edge lines; an edge without a match keeps
 its sketched line, so its corners slide along it to meet snapped neighbours, and a corner between
@@ -36,10 +38,10 @@ from snapwright.errors import SnapwrightError
 
 #: default distance tolerance as a fraction of the image diagonal
 DISTANCE_FRACTION = 0.015
-#: nested outlines: a line outside the best one replaces it with this fraction of its support ...
-NEST_SUPPORT = 0.9
-#: ... and at most this fraction of the distance tolerance further out
-NEST_REACH = 0.6
+#: a piece whose both ends lie on a line joins it when it turns by at most this many degrees
+#: (short pieces' directions are uncertain by a few degrees; the middle-and-direction test
+#: alone allows 2; 4 fails the Strecha corner of tests/test_photo_real.py)
+SHORT_TURN = 3.0
 
 
 @dataclass(frozen=True)
@@ -135,7 +137,7 @@ def snap_sketch(sketch: np.ndarray, segments: np.ndarray | PreparedSegments,
     ``collinear_tolerance`` pixels and 2 degrees) pool their overlap with the edge; the line with the
     most overlap, discounted by its distance, wins when that overlap is at least ``min_overlap`` of
     the edge's length; a short edge accepts lines as far off its direction as its distance band
-    allows, and of nested parallel lines the outermost wins (see the module docstring).
+    allows (see the module docstring).
     Consecutive lines closer than ``min_corner_angle`` degrees to parallel do not intersect
     reliably: their corner is the sketched corner moved onto them instead.
     """
@@ -154,9 +156,6 @@ def snap_sketch(sketch: np.ndarray, segments: np.ndarray | PreparedSegments,
     if not 0 < angle_tolerance < 90:
         raise SnapwrightError(f"must lie between 0 and 90 degrees, got {angle_tolerance}", "angle_tolerance")
     count = len(corners)
-    x, y = corners[:, 0], corners[:, 1]
-    # +1 where an edge's left normal (-dy, dx) points out of the polygon
-    outward_sign = 1.0 if np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)) < 0 else -1.0
 
     # every segment that could be near any edge: boxes overlapping the sketch's box, grown
     low = corners.min(axis=0) - distance_tolerance
@@ -168,7 +167,7 @@ def snap_sketch(sketch: np.ndarray, segments: np.ndarray | PreparedSegments,
     direction, length = prepared.direction[near], prepared.length[near]
 
     sin_tolerance = np.sin(np.radians(angle_tolerance))
-    sin_collinear = np.sin(np.radians(2.0))
+    sin_collinear, sin_short = np.sin(np.radians(2.0)), np.sin(np.radians(SHORT_TURN))
     lines = np.zeros((count, 4))
     snapped = np.zeros(count, dtype=bool)
     matched = np.full(count, -1, dtype=np.int64)
@@ -203,21 +202,19 @@ def snap_sketch(sketch: np.ndarray, segments: np.ndarray | PreparedSegments,
         rows, overlap_c, distance = rows[close], (hi - lo)[close], distance[close]
         p, q, u = start[rows], end[rows], direction[rows]
         middle = 0.5 * (p + q)
-        # pooled support of collinear pieces: j counts for i when it lies on i's line
-        across = np.abs(np.einsum("ijk,ik->ij", middle[None, :, :] - middle[:, None, :],
-                                  np.column_stack([-u[:, 1], u[:, 0]])))     # j's middle off i's line
+        # pooled support of collinear pieces: j counts for i when its middle is on i's line and it
+        # turns by at most 2 degrees, or when both its ends are (a short piece, whose direction is
+        # uncertain) and it turns by at most SHORT_TURN
+        side = np.column_stack([-u[:, 1], u[:, 0]])
         turn = np.abs(u[:, None, 0] * u[None, :, 1] - u[:, None, 1] * u[None, :, 0])
-        together = (across <= collinear_tolerance) & (turn <= sin_collinear)
+        ends_off = np.maximum(_off_lines(p, middle, side), _off_lines(q, middle, side))
+        together = ((_off_lines(middle, middle, side) <= collinear_tolerance) & (turn <= sin_collinear)) | \
+            ((ends_off <= collinear_tolerance) & (turn <= sin_short))
         pooled = np.minimum(together @ overlap_c, edge_length)
         score = pooled * (1.0 - 0.5 * distance / distance_tolerance)
         best = int(np.argmax(score))
         if pooled[best] < min_overlap * edge_length:
             continue
-        outward = outward_sign * ((middle - a) @ normal)
-        nested = np.flatnonzero((pooled >= NEST_SUPPORT * pooled[best]) & (outward > outward[best])
-                                & (outward <= outward[best] + NEST_REACH * distance_tolerance))
-        if len(nested):
-            best = int(nested[np.argmax(outward[nested])])
         members = np.flatnonzero(together[best])
         lines[i] = _fit_line(p[members], q[members], length[rows[members]], u[best])
         snapped[i] = True
@@ -236,6 +233,11 @@ def snap_sketch(sketch: np.ndarray, segments: np.ndarray | PreparedSegments,
             point = np.mean(moved, axis=0)
         result[k] = point
     return SketchSnap(result, corners, snapped, matched, support, lines)
+
+
+def _off_lines(points: np.ndarray, origins: np.ndarray, normals: np.ndarray) -> np.ndarray:
+    """(N, M) distance of point j from line i through ``origins[i]`` with unit normal ``normals[i]``."""
+    return np.abs(np.einsum("ijk,ik->ij", points[None, :, :] - origins[:, None, :], normals))
 
 
 def _fit_line(p: np.ndarray, q: np.ndarray, weight: np.ndarray, reference: np.ndarray) -> np.ndarray:
