@@ -8,11 +8,7 @@ import sys
 
 import pytest
 
-
-def snapwright(*args: str) -> subprocess.CompletedProcess:
-    result = subprocess.run([sys.executable, "-m", "snapwright.cli", *args], capture_output=True, text=True)
-    assert "Traceback" not in result.stderr, result.stderr
-    return result
+from tests.command_line import snapwright
 
 
 def test_synth_info_evaluate(tmp_path):

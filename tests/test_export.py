@@ -3,11 +3,6 @@ per label and hierarchy (CityJSON, IFC, DXF and unfolding have files of their ow
 
 from __future__ import annotations
 
-import json
-import os
-import subprocess
-from pathlib import Path
-
 import numpy as np
 import plyfile
 import pygltflib
@@ -20,6 +15,7 @@ from snapwright.geometry import edge_use_counts
 from snapwright.io import read_obj
 from snapwright.labels import LABELS
 from snapwright.synth import make_building
+from tests.command_line import gltf_validation
 
 
 def polygon_area(points: np.ndarray) -> float:
@@ -139,17 +135,9 @@ def test_unknown_format_and_unwritable_path_are_named(windowed_building, tmp_pat
         export(windowed_building, tmp_path / "missing" / "house.obj")
 
 
-GLTF_VALIDATOR = Path(__file__).resolve().parents[1] / ".tools" / "node_modules"
-
-
 @pytest.mark.parametrize("suffix", [".glb", ".gltf"])
 def test_gltf_passes_the_khronos_validator(windowed_building, tmp_path, suffix):
-    assert (GLTF_VALIDATOR / "gltf-validator").is_dir(), "run `make test` (it installs the validator into .tools)"
     path = tmp_path / f"house{suffix}"
     export(windowed_building, path)
-    result = subprocess.run(["node", str(Path(__file__).with_name("validate_gltf.js")), str(path)],
-                            capture_output=True, text=True, env={**os.environ, "NODE_PATH": str(GLTF_VALIDATOR)},
-                            timeout=120)
-    assert result.returncode == 0, result.stderr
-    report = json.loads(result.stdout)
+    report = gltf_validation(path)
     assert report["errors"] == 0 and report["warnings"] == 0, report["messages"]

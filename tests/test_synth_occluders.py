@@ -4,8 +4,6 @@ and the truth queries (albedo, irradiance, occlusion) a texturing test measures 
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from datetime import datetime
 
 import numpy as np
@@ -16,6 +14,7 @@ from snapwright.geometry import triangulate_polygon
 from snapwright.synth.occluders import building_footprint
 from snapwright.synth.photos import PhotoSettings, seeded_sun, synthesize_network
 from snapwright.synth.render import Lighting, camera_rays, render, solar_direction
+from tests.command_line import snapwright
 
 SETTINGS = PhotoSettings(photos=12, width=320, height=240, seed=3, occluders=6, sun_shadows=True,
                          exposure=0.3, white_balance=0.05)
@@ -194,13 +193,6 @@ def test_gains_sun_and_site_are_recorded_and_photos_do_not_saturate(made):
     assert np.allclose(record["gain"], made.lighting[3].gain, atol=1e-5)
     assert np.allclose(seeded_sun(3, 12)[0].direction, made.lighting[1].sun)
     assert not np.allclose(seeded_sun(4, 12)[0].direction, made.lighting[1].sun)     # a sun per seed
-
-
-def snapwright(*args: str, cwd=None) -> subprocess.CompletedProcess:
-    result = subprocess.run([sys.executable, "-m", "snapwright.cli", *args], capture_output=True, text=True,
-                            cwd=cwd, timeout=120)
-    assert "Traceback" not in result.stderr, result.stderr
-    return result
 
 
 def test_cli_writes_occluders_sun_and_gains(tmp_path):

@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 
 import cv2
 import numpy as np
@@ -16,6 +14,7 @@ from snapwright.io.networks import read_network
 from snapwright.photo.network import Shot
 from snapwright.synth.photos import PhotoSettings, make_camera, synthesize_network
 from snapwright.synth.render import Lighting, render
+from tests.command_line import snapwright
 
 SETTINGS = PhotoSettings(photos=8, width=320, height=240, seed=3)
 
@@ -150,13 +149,6 @@ def test_exposure_scales_the_photo(made):
     brighter = render(result.scene, shot, Lighting(exposure=1.25)).image.astype(float)
     usable = (plain > 20) & (plain < 180)
     assert abs(np.median(brighter[usable] / plain[usable]) - 1.25) < 0.02
-
-
-def snapwright(*args: str, cwd=None) -> subprocess.CompletedProcess:
-    result = subprocess.run([sys.executable, "-m", "snapwright.cli", *args], capture_output=True, text=True,
-                            cwd=cwd, timeout=120)
-    assert "Traceback" not in result.stderr, result.stderr
-    return result
 
 
 def test_cli_writes_a_colmap_network_with_truth(tmp_path):

@@ -6,12 +6,8 @@ from __future__ import annotations
 
 import contextlib
 import io
-import json
-import os
-import subprocess
 import time
 import zipfile
-from pathlib import Path
 
 import cv2
 import numpy as np
@@ -29,9 +25,9 @@ from snapwright.synth.photos import PhotoSettings
 from snapwright.texture.best_view import shot_colour
 from snapwright.texture.blobs import decode_png
 from tests.texture_network import truth_project
+from tests.command_line import gltf_validation
 
 SETTINGS = PhotoSettings(photos=8, width=320, height=240, seed=5)
-GLTF_VALIDATOR = Path(__file__).resolve().parents[1] / ".tools" / "node_modules"
 
 
 @pytest.fixture(scope="module")
@@ -120,12 +116,7 @@ def test_a_textured_gltf_passes_the_khronos_validator(textured, suffix):
     building = _building(truth)
     path = folder / f"validated{suffix}"
     export(building, path)
-    assert (GLTF_VALIDATOR / "gltf-validator").is_dir(), "run `make test` (it installs the validator into .tools)"
-    result = subprocess.run(["node", str(Path(__file__).with_name("validate_gltf.js")), str(path)],
-                            capture_output=True, text=True, env={**os.environ, "NODE_PATH": str(GLTF_VALIDATOR)},
-                            timeout=120)
-    assert result.returncode == 0, result.stderr
-    report = json.loads(result.stdout)
+    report = gltf_validation(path)
     assert report["errors"] == 0 and report["warnings"] == 0, report["messages"]
 
 
