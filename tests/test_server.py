@@ -188,6 +188,23 @@ def test_reconstruction_job_from_the_data_root_with_progress(server):
     assert client.get(f"/api/jobs/{job['id']}").json()["state"] == "done"
 
 
+def test_a_watcher_hears_every_stage_however_fast_the_job(server):
+    """The socket samples the job, but every stage entered reaches the watcher: here it connects only
+    after the job has finished and still hears the reconstruction's stages in order."""
+    client, _, port, _, _ = server
+    job = client.post("/api/jobs/reconstruct", json={"path": "hip house.xyz"}).json()
+    deadline = time.time() + 120
+    while client.get(f"/api/jobs/{job['id']}").json()["state"] not in ("done", "failed") and time.time() < deadline:
+        time.sleep(0.1)
+    with websocket(f"ws://127.0.0.1:{port}/api/jobs/{job['id']}/progress") as socket_:
+        heard = [json.loads(text)["stage"] for text in socket_]
+    stages = [stage for k, stage in enumerate(heard) if k == 0 or stage != heard[k - 1]]
+    assert stages[-1] == "done"
+    order = ["reading the cloud", "normals", "planar segments", "polygons", "snapping", "done"]
+    assert [stage for stage in order if stage in stages] == order, stages
+    assert [stage for stage in stages if stage in order] == order, stages
+
+
 @pytest.mark.parametrize("path, status", [("../secret.xyz", 403), ("/etc/passwd", 403), ("missing.xyz", 404),
                                           ("", 403)])
 def test_server_side_paths_stay_inside_the_data_root(server, path, status):

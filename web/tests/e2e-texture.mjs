@@ -118,24 +118,30 @@ async function main() {
 
     // texture it from the properties panel: busy while the server works, then its texture on the canvas
     await page.locator("#texels-per-metre").fill(String(task.texels));
+    // the server's job streams its stages to the panel while it works: record every text the panel
+    // shows (a job on a fast machine passes its stages quicker than any polling would see)
+    await page.evaluate(() => {
+      const panel = document.querySelector("#texture-busy");
+      window.__textureBusyTexts = [];
+      window.__textureBusyShown = false;
+      new MutationObserver(() => {
+        if (!panel.hidden) window.__textureBusyShown = true;
+        window.__textureBusyTexts.push(panel.textContent);
+      }).observe(panel, { subtree: true, childList: true, characterData: true, attributes: true });
+    });
     const clicked = Date.now();
     await page.locator('#properties [data-action="texture"]').click();
-    const busy = await page.locator("#texture-busy").isVisible();
-    // the server's job streams its stages to the panel while it works
-    const stages = new Set();
-    while (await page.locator("#texture-busy").isVisible()) {
-      stages.add((await page.locator("#texture-busy").textContent()).split(": ")[1]?.split(",")[0]);
-      await page.waitForTimeout(50);
-    }
+    await page.waitForFunction(() => window.__textureBusyShown && document.querySelector("#texture-busy").hidden, null, { timeout: 60_000 });
+    const busy = await page.evaluate(() => window.__textureBusyShown);
+    const stages = new Set((await page.evaluate(() => window.__textureBusyTexts)).map((text) => text.split(": ")[1]?.split(",")[0]));
     const textured = await expectServer("the polygon has a texture", (m) => recordOf(m) !== undefined);
     const record = recordOf(textured);
     if (!busy) throw new Error("the panel showed no busy state while texturing");
     if (![...stages].some((stage) => ["visibility", "sampling", "blending"].includes(stage))) {
-      throw new Error(`the panel showed none of the server's stages: ${[...stages].join(", ")}`);
+      throw new Error(`the panel showed none of the server's stages: ${JSON.stringify(await page.evaluate(() => window.__textureBusyTexts))}`);
     }
     console.log(`texturing stages shown: ${[...stages].join(", ")}`);
     if (record.texels_per_metre !== task.texels) throw new Error(`textured at ${record.texels_per_metre} texels per metre, not ${task.texels}`);
-    await page.waitForFunction(() => document.querySelector("#texture-busy").hidden);
     if (await page.locator("#texture-error").isVisible()) throw new Error(`error shown: ${await page.locator("#texture-error").textContent()}`);
     await shows(record.version, "image");
     const textureSeconds = (Date.now() - clicked) / 1000;
@@ -252,7 +258,6 @@ async function main() {
     await page.locator('#properties [data-action="texture-all"]').click();
     const all = await expectServer("every polygon a shot sees is textured",
       (m, h) => h.undo.length === edits + 1 && h.undo.at(-1).op === "texture_polygons");
-    await page.waitForFunction(() => document.querySelector("#texture-busy").hidden);
     if (await page.locator("#texture-error").isVisible()) throw new Error("the earlier refusal is still shown");
     await page.locator("#surface-colouring").selectOption("texture");
     await page.waitForFunction(() => window.__snapwrightTexture.settled());

@@ -556,13 +556,16 @@ def create_app(project: str | Path, *, data_root: str | Path | None = None,
             await socket.send_json({"error": f"no job {job_id}"})
             await socket.close(code=4404)
             return
-        last = None
+        last, seen = None, 0
         try:
             while True:
-                snapshot = job.snapshot()
-                if snapshot != last:
-                    await socket.send_json(snapshot)
-                    last = snapshot
+                # every stage entered since the last look, then the job as it is now
+                transitions = job.transitions[seen:]
+                seen += len(transitions)
+                for snapshot in [*transitions, job.snapshot()]:
+                    if snapshot != last:
+                        await socket.send_json(snapshot)
+                        last = snapshot
                 if job.state in ("done", "failed"):
                     break
                 await asyncio.sleep(0.1)

@@ -28,9 +28,18 @@ class Job:
     finished: float | None = None
     result: dict | None = None
     error: str | None = None
+    # a snapshot at every change of stage, so that a watcher sampling the job sees every stage
+    transitions: list[dict] = field(default_factory=list, repr=False, compare=False)
 
     def snapshot(self) -> dict:
-        return asdict(self)
+        state = asdict(self)
+        del state["transitions"]
+        return state
+
+    def enter(self, stage: str) -> None:
+        if stage != self.stage:
+            self.stage = stage
+            self.transitions.append(self.snapshot())
 
 
 class Jobs:
@@ -52,7 +61,8 @@ class Jobs:
             self._jobs[job.id] = job
 
         def progress(stage: str, fraction: float) -> None:
-            job.stage, job.fraction = stage, max(job.fraction, min(max(fraction, 0.0), 1.0))
+            job.fraction = max(job.fraction, min(max(fraction, 0.0), 1.0))
+            job.enter(stage)
 
         def run() -> None:
             job.state = "running"
