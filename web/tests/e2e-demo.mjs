@@ -7,7 +7,7 @@
 // building with the gizmo, split a segment; each step checked on the server and undone exactly.
 import { mkdirSync } from "node:fs";
 import { launchChromium } from "./lib/browser.mjs";
-import { centroid, editorChecks, polygonOf, watchPage } from "./lib/editor.mjs";
+import { STEP_TIMEOUT, centroid, editorChecks, polygonOf, watchPage } from "./lib/editor.mjs";
 
 const [url, shots] = process.argv.slice(2);
 if (!url || !shots) {
@@ -16,6 +16,14 @@ if (!url || !shots) {
 }
 mkdirSync(shots, { recursive: true });
 const { server, expectServer, screenshot } = editorChecks(url, shots);
+/** The toolbar's toggle posts the setting: wait until the server has it (on a loaded machine
+ * the checkbox changes well before the reply). */
+const snappingReaches = async (on) => {
+  for (const deadline = Date.now() + STEP_TIMEOUT; (await server("/api/settings")).snapping !== on;) {
+    if (Date.now() > deadline) throw new Error(`the snapping toggle did not reach the server (${on ? "on" : "off"})`);
+    await new Promise((resolve) => setTimeout(resolve, 100));
+  }
+};
 const expectedErrors = [/status of 4\d\d/]; // the browser logs the refused flip's answer
 const lastOp = (h) => h.undo.at(-1)?.op;
 const json = (value) => JSON.stringify(value);
@@ -168,7 +176,7 @@ async function main() {
     // building rigidly (with snapping on, the data would pull each wall back toward its points)
     await page.click("#snapping");
     await page.waitForFunction(() => !document.querySelector("#snapping").checked);
-    if ((await server("/api/settings")).snapping) throw new Error("the snapping toggle did not reach the server");
+    await snappingReaches(false);
     const beforeMove = await server("/api/model");
     await select(newWall);
     await press("t");
@@ -188,6 +196,7 @@ async function main() {
     await expectServer("undo put the building back", (m) => samePolygons(m, beforeMove));
     await page.click("#snapping");
     await page.waitForFunction(() => document.querySelector("#snapping").checked);
+    await snappingReaches(true);
 
     // split the new wall's segment from the properties panel (k-means on the distance to its plane)
     await select(newWall);
