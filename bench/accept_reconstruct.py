@@ -40,7 +40,7 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--holes", type=int, default=0)
     parser.add_argument("--outliers", type=float, default=0.0)
-    parser.add_argument("--verbose", action="store_true", help="print every failing face")
+    parser.add_argument("--verbose", action="store_true", help="print every failing face and what it misses")
     args = parser.parse_args()
     passed = {name: 0 for name in CRITERIA}
     oracle = {"normal <= 0.2 deg": 0, "offset <= 0.0002 D": 0}
@@ -50,7 +50,7 @@ def main() -> None:
             truth = make_building(kind, seed)
             scan = simulate_scan(truth, ScanSettings(noise=0.005, scanners="all", seed=seed, holes=args.holes,
                                                      outliers=args.outliers))
-            result = reconstruct(scan)
+            result = reconstruct(scan, snap=False)   # the soup is made before snapping
             regions, region_of = truth_regions(truth)
             point_face = scan.attributes["face"]
             point_region = np.where(point_face >= 0, region_of[np.clip(point_face, 0, None)], -1)
@@ -65,7 +65,11 @@ def main() -> None:
                     passed[name] += good
                 complete += all(ok.values())
                 if args.verbose and not all(ok.values()):
-                    print(f"{kind:10s} seed {seed} {face}")
+                    missed = ", ".join(name for name, good in ok.items() if not good)
+                    print(f"{kind:10s} seed {seed} region {face.region:3d} ({face.points} points) misses {missed}: "
+                          f"{face.polygons} polygon(s), normal {face.normal_degrees:.3f} deg, offset "
+                          f"{face.offset:.6f} D, worst corner {face.corner_error:.4f} D, "
+                          f"{face.vertices} vertices of {face.truth_vertices}")
     print(f"{faces} truth faces with >= 1% of the points ({len(BUILDING_TYPES)} types x {args.seeds} seeds, "
           f"holes {args.holes}, outliers {args.outliers:.0%})")
     for name, count in passed.items():

@@ -9,13 +9,20 @@
    with w_pq = exp(-(theta_pq / sigma)^2), three re-weighted iterations.
 3. Positions p' = p + t_p n_p minimising E2 = sum_N w_pq (|(p'-q').n_q|^2 +
    |(q'-p').n_p|^2) + mu sum t_p^2 (linear in t: one iteration).
-4. Corners: vertices whose normal is nearly parallel to both ring neighbours'
-   are edge vertices; runs of them give least-squares lines, successive lines
-   meet at corners.  Isolated vertices (no neighbour) take no part.  Where fewer
-   than three runs exist (small or sparse components) or the lines leave part of
-   the smoothed outline more than d_max away, the corners come from a
-   Douglas-Peucker simplification (tolerance d_max / 3) whose edges are refitted
-   by least squares instead.
+4. Corners (section 5.4.3): vertices whose normal is nearly parallel to both
+   ring neighbours' are edge vertices; runs of them give least-squares lines,
+   successive lines meet at corners.  Isolated vertices (no neighbour) take no
+   part.  A run is split where its normals have turned by more than "nearly
+   parallel" (a rounded corner turns them a little per vertex), and collinear
+   pieces join again before short ones are dropped.  The crossing of two lines
+   is the corner as long as it lies within reach of the runs' ends and within
+   d_max of the outline: the alpha shape rounds acute corners and cuts those
+   the scanners saw thinly (eaves), so the crossing may lie off the outline.
+   Where fewer than three runs exist (small or sparse components) or the
+   smoothed outline strays more than d_max / 2 outside the lines' polygon, the
+   corners come from a Douglas-Peucker simplification (tolerance d_max / 3)
+   whose edges are refitted by least squares instead.  An outline dipping
+   inside is a notch the polygon bridges: a scanner's gap at an edge.
 
 Rings run with the region on their left (exterior counter-clockwise, holes
 clockwise), so normals point out of the region.
@@ -35,6 +42,7 @@ MAX_WINDOW = 40
 DEPARTURE = 0.5    # largest distance of the outline from the corner polygon, in d_max
 MERGE_SPREAD = 2.5  # runs merge when one line fits them within this factor of their own spread
 RUN_EXTENT = 1.5   # shortest run of edge vertices that makes an edge line, in d_max
+CORNER_REACH = 3.0  # farthest a corner lies from the ends of its two runs, in their gap (>= d_max)
 
 
 @dataclass(frozen=True)
@@ -68,9 +76,18 @@ def straighten_ring(ring: np.ndarray, settings: StraightenSettings) -> np.ndarra
 
 
 def _departure(corners: np.ndarray, ring: np.ndarray) -> float:
-    """How far the smoothed ring strays from the polygon through ``corners`` (one-sided Hausdorff)."""
-    outline = shapely.LinearRing(corners)
-    return float(max(outline.distance(shapely.Point(p)) for p in ring[:: max(1, len(ring) // 400)]))
+    """How far the smoothed ring strays outside the polygon through ``corners``.
+
+    Only outside: where the ring dips inside, the polygon bridges a notch without straight
+    runs, the round gap a scanner left at an edge.  (A self-intersecting polygon has no
+    inside; there every distance counts, and ``_clean`` repairs what passes.)
+    """
+    sample = ring[:: max(1, len(ring) // 400)]
+    distance = shapely.distance(shapely.LinearRing(corners), shapely.points(sample))
+    polygon = shapely.Polygon(corners)
+    if polygon.is_valid:
+        distance = np.where(shapely.contains_xy(polygon, sample[:, 0], sample[:, 1]), 0.0, distance)
+    return float(distance.max())
 
 
 def simplified_corners(ring: np.ndarray, d_max: float) -> np.ndarray | None:
@@ -241,12 +258,13 @@ def detect_corners(points: np.ndarray, normals: np.ndarray, isolated: np.ndarray
     before = np.einsum("ij,ij->i", normals, np.roll(normals, 1, axis=0)) >= parallel
     after = np.einsum("ij,ij->i", normals, np.roll(normals, -1, axis=0)) >= parallel
     edge = before & after & ~isolated
-    runs = _cyclic_runs(edge)
-    lines = [_fit_line(points[run]) for run in runs
-             if len(run) >= 3 and np.linalg.norm(points[run[-1]] - points[run[0]]) >= settings.d_max * RUN_EXTENT]
-    lines = _merge_collinear(lines, settings)
+    runs = [piece for run in _cyclic_runs(edge) for piece in _split_at_turns(run, normals, parallel)]
+    # pieces of one edge broken by a notch of the outline join before short pieces are dropped
+    lines = _merge_collinear([_fit_line(points[run]) for run in runs if len(run) >= 3], settings)
+    lines = [line for line in lines if np.linalg.norm(line[3] - line[2]) >= settings.d_max * RUN_EXTENT]
     if len(lines) < 3:
         return None
+    outline = shapely.LinearRing(points)
     corners = []
     for (ca, da, first_a, last_a), (cb, db, first_b, _) in zip(lines, lines[1:] + lines[:1]):
         cross = da[0] * db[1] - da[1] * db[0]
@@ -255,13 +273,35 @@ def detect_corners(points: np.ndarray, normals: np.ndarray, isolated: np.ndarray
             continue
         s = ((cb - ca)[0] * db[1] - (cb - ca)[1] * db[0]) / cross
         corner = ca + s * da
-        if np.min(np.linalg.norm(points - corner, axis=1)) > settings.d_max / 2:
-            # the lines meet away from the boundary (a poorly determined short edge):
-            # the corner is where the two runs end
+        gap = max(float(np.linalg.norm(first_b - last_a)), settings.d_max)
+        reach = max(np.linalg.norm(corner - last_a), np.linalg.norm(corner - first_b))
+        if reach > CORNER_REACH * gap or outline.distance(shapely.Point(corner)) > settings.d_max:
+            # the lines meet far beyond the gap between the runs or far from the outline (an
+            # edge between them too short or ragged for a run): the corner is where the runs end
             corners.append((last_a + first_b) / 2)
         else:
+            # the crossing is the corner even a little off the outline: the alpha shape rounds
+            # acute corners and cuts those the scanners saw thinly (up to d_max deep)
             corners.append(corner)
     return np.array(corners)
+
+
+def _split_at_turns(run: np.ndarray, normals: np.ndarray, parallel: float) -> list[np.ndarray]:
+    """Pieces of a run of edge vertices along which the normal stays near the piece's mean normal.
+
+    Neighbouring normals of a rounded corner each differ by a few degrees only, so a run of
+    edge vertices can sweep round it; a piece ends where its normals have turned by more than
+    "almost parallel".
+    """
+    pieces, start, total = [], 0, normals[run[0]].copy()
+    for k in range(1, len(run)):
+        if normals[run[k]] @ total < parallel * np.linalg.norm(total):
+            pieces.append(run[start:k])
+            start, total = k, normals[run[k]].copy()
+        else:
+            total += normals[run[k]]
+    pieces.append(run[start:])
+    return pieces
 
 
 def _cyclic_runs(flags: np.ndarray) -> list[np.ndarray]:
