@@ -1,9 +1,9 @@
 // What a frame shows: Lambert shading × shadow. The shadow passes shade as they write the shadow value
-// (SHADE_GLSL, into a colour attachment that `present` copies to the canvas), which saves a full-screen
+// (SHADE_GLSL, into a colour attachment that a Presenter copies to the canvas), which saves a full-screen
 // pass that would fetch the G-buffer and the shadow again. The debug view (Compositor) is a pass of its
 // own: it tints the pixels whose shadow was recomputed this frame red and the refreshed ones yellow (as
 // the paper's Fig. 4.1).
-import { Vector3, WebGLRenderTarget, WebGLRenderer } from "three";
+import { Texture, Vector3, WebGLRenderer } from "three";
 import { FullscreenPass, screenMaterial } from "../common/fullscreen";
 import { STATUS } from "./history";
 import type { ShadowRenderer } from "./pcssframe";
@@ -19,24 +19,31 @@ vec3 shadeLinear(vec3 position, vec3 normal, float shadow) {
 vec4 display(vec3 linear) { return vec4(pow(linear, vec3(1.0 / 2.2)), 1.0); }
 vec4 shade(vec3 position, vec3 normal, float shadow) { return display(shadeLinear(position, normal, shadow)); }`;
 
+// the colour, opaque: the temporal renderer keeps a pixel's status in alpha, and the canvas has an alpha channel
+const PRESENT_FRAGMENT = /* glsl */ `
+precision highp float;
+uniform sampler2D colour;
+layout(location = 0) out vec4 color;
+void main() { color = vec4(texelFetch(colour, ivec2(gl_FragCoord.xy), 0).rgb, 1.0); }`;
+
 /**
- * Copy colour attachment `index` of `target` to the canvas (a blit: no shader runs), opaque: the temporal
- * renderer keeps a pixel's status in alpha, and the canvas has an alpha channel.
+ * Copies a shaded frame to the canvas as a screen pass. Not a blitFramebuffer and an alpha-only clear:
+ * under SwiftShader a blit runs on one thread (the queue's), a draw on all of them (measured: about 3 ms
+ * a frame less on that one thread, 640x360, for about 2.6 ms more CPU spread over the workers).
  */
-export function present(renderer: WebGLRenderer, target: WebGLRenderTarget, index: number): void {
-  const gl = renderer.getContext() as WebGL2RenderingContext;
-  const framebuffer = (renderer.properties.get(target) as { __webglFramebuffer: WebGLFramebuffer }).__webglFramebuffer;
-  const { width, height } = target;
-  renderer.setRenderTarget(null);
-  renderer.state.bindFramebuffer(gl.READ_FRAMEBUFFER, framebuffer);
-  gl.readBuffer(gl.COLOR_ATTACHMENT0 + index);
-  gl.blitFramebuffer(0, 0, width, height, 0, 0, width, height, gl.COLOR_BUFFER_BIT, gl.NEAREST);
-  gl.readBuffer(gl.COLOR_ATTACHMENT0);
-  renderer.state.bindFramebuffer(gl.READ_FRAMEBUFFER, null);
-  renderer.state.buffers.color.setMask(true);   // three's cached mask, restored below
-  gl.colorMask(false, false, false, true);
-  gl.clearBufferfv(gl.COLOR, 0, [0, 0, 0, 1]);
-  gl.colorMask(true, true, true, true);
+export class Presenter {
+  private readonly fullscreen = new FullscreenPass();
+  private readonly material = screenMaterial(PRESENT_FRAGMENT, { colour: { value: null } });
+
+  render(renderer: WebGLRenderer, colour: Texture): void {
+    this.material.uniforms.colour.value = colour;
+    this.fullscreen.render(renderer, this.material, null);
+  }
+
+  dispose(): void {
+    this.fullscreen.dispose();
+    this.material.dispose();
+  }
 }
 
 const DEBUG_FRAGMENT = /* glsl */ `

@@ -5,7 +5,7 @@ import { Camera, Scene, Texture, WebGLRenderTarget, WebGLRenderer } from "three"
 import { GBuffer } from "../common/gbuffer";
 import { PcssPass } from "../common/pcss-pass";
 import { PcssOptions, PcssShadow } from "../pcss";
-import { SHADE_GLSL, present } from "./composite";
+import { Presenter, SHADE_GLSL } from "./composite";
 import { shadedTarget } from "./history";
 
 /** Renders one frame's soft-shadow values into `shadow` (R: visibility, G: linear view depth). */
@@ -35,6 +35,7 @@ export class PcssRenderer implements ShadowRenderer {
   readonly status = null;
   private readonly target: WebGLRenderTarget;
   private readonly pass: PcssPass;
+  private readonly presenter = new Presenter();
 
   constructor(width: number, height: number, options: PcssOptions) {
     this.pcss = new PcssShadow(options);
@@ -52,7 +53,7 @@ export class PcssRenderer implements ShadowRenderer {
     this.pass.render(renderer, this.target);
   }
 
-  present(renderer: WebGLRenderer): void { present(renderer, this.target, 1); }
+  present(renderer: WebGLRenderer): void { this.presenter.render(renderer, this.target.textures[1]); }
 
   setSize(width: number, height: number): void {
     this.gbuffer.setSize(width, height);
@@ -60,6 +61,6 @@ export class PcssRenderer implements ShadowRenderer {
   }
 
   dispose(): void {
-    [this.pcss, this.gbuffer, this.target, this.pass].forEach((d) => d.dispose());
+    [this.pcss, this.gbuffer, this.target, this.pass, this.presenter].forEach((d) => d.dispose());
   }
 }

@@ -9,10 +9,10 @@
 /** How last frame's values are resampled when the camera moved; a still camera reads texels 1:1. */
 export type Reconstruction = "bilinear" | "catmull-rom";
 
+// CAMERA_MOVED (a define, not a uniform: SwiftShader would run both paths) picks resampling or the 1:1 read.
 export const REPROJECT_GLSL = /* glsl */ `
 uniform sampler2D historyMap;       // RG32F: shadow value, signed linear depth
 uniform mat4 previousViewProjection;
-uniform bool cameraMoved;
 uniform float depthTolerance;       // in (0, 1), so a negative (moving) depth never passes
 uniform float sharpEdge;
 
@@ -83,12 +83,15 @@ bool historyCatmullRom(vec2 pixel, float depth, out float value) {
 bool reproject(vec3 worldPos, out float value) {
   vec4 clip = previousViewProjection * vec4(worldPos, 1.0);
   if (clip.w <= 0.0) return false;
-  if (!cameraMoved) return historyTap(ivec2(gl_FragCoord.xy), clip.w, value);
+#if CAMERA_MOVED
   vec2 pixel = (clip.xy / clip.w * 0.5 + 0.5) * vec2(textureSize(historyMap, 0));
 #if RECONSTRUCTION_CATMULL_ROM
   return historyCatmullRom(pixel, clip.w, value);
 #else
   return historyBilinear(pixel, clip.w, value);
+#endif
+#else
+  return historyTap(ivec2(gl_FragCoord.xy), clip.w, value);   // a still camera: texels 1:1
 #endif
 }
 `;

@@ -38,13 +38,13 @@ uniform sampler2D gPosition;
 uniform sampler2D gNormal;
 uniform sampler2D movementMap;
 uniform int movementMaxLevel;
-uniform bool anyMoving;             // false: the movement map is empty (nothing on the moving layer)
 uniform float refreshSlot;         // clock mod REFRESH_PERIOD
 uniform float refreshBlend;
 ${SHADE_GLSL}
 layout(location = 0) out vec2 history;
 layout(location = 1) out vec4 color;   // shaded; alpha: the status
 
+#if MOVEMENT
 // Whether a set texel of the movement map at a level touches the disk of a radius (texels of level 0)
 // around a centre: the texels under the disk's bounding square are fetched, those the disk misses skipped.
 bool touchesMovement(int level, vec2 centre, float radius) {
@@ -81,6 +81,7 @@ bool movingNearby(vec3 lc) {
   }
   return true;
 }
+#endif
 
 // global clock: tile t is due when its slot comes round; neighbouring tiles get different slots. In float
 // (exact for these small integers): SwiftShader emulates integer division lane by lane, which cost
@@ -107,13 +108,22 @@ void main() {
   float status = ${STATUS.recomputed.toFixed(1)};
 #else
   // the reuse path touches only the G-buffer, the history and, if something moves, the movement map
-  bool moving = anyMoving && movingNearby(pcssLightCoords(surface.xyz));
+#if MOVEMENT
+  vec3 lc = pcssLightCoords(surface.xyz);
+  bool moving = movingNearby(lc);
+#else
+  bool moving = false;
+#endif
   float value = 1.0;
   bool reused = !moving && reproject(surface.xyz, value);
   bool refresh = reused && refreshDue();
   float status = ${STATUS.reused.toFixed(1)};
   if (!reused || refresh) {
+#if MOVEMENT
+    float fresh = pcssShadowAt(lc, pcssDepthGradient(lc, normal));   // pcssShadow, its light coordinates reused
+#else
     float fresh = pcssShadow(surface.xyz, normal);
+#endif
     value = refresh ? mix(value, fresh, refreshBlend) : fresh;
     status = refresh ? ${STATUS.refreshed.toFixed(1)} : ${STATUS.recomputed.toFixed(1)};
   }
@@ -126,34 +136,50 @@ void main() {
 }`;
 
 /**
- * The resolve pass; with `lightMoved`, its variant for frames whose light moved (plain PCSS, no history or
- * movement-map reads: the paper's "set the whole movement map", without paying for the lookups).
+ * Which resolve shader runs this frame. Under SwiftShader both sides of a branch execute (masked) for
+ * every 2x2 quad, only loop iterations past the first are skipped, so what a frame does not need is
+ * compiled out rather than branched around: the light moved (plain PCSS, no history or movement-map
+ * reads: the paper's "set the whole movement map", without paying for the lookups), something is on the
+ * moving layer (the movement-map lookup), the camera moved (resampling instead of a 1:1 history read).
  */
-export function temporalResolveMaterial(pcss: PcssShadow, reconstruction: Reconstruction, refresh: RefreshOptions | null,
-  ablation: Ablation, lightMoved = false): RawShaderMaterial {
-  const uniforms = {
+export interface ResolveVariant {
+  lightMoved: boolean;
+  movement: boolean;
+  cameraMoved: boolean;
+}
+
+/** The uniforms every variant of the resolve pass shares. */
+export function resolveUniforms(pcss: PcssShadow, refresh: RefreshOptions | null): Record<string, { value: unknown }> {
+  return {
     ...pcss.uniforms,
     gPosition: { value: null as Texture | null },
     gNormal: { value: null as Texture | null },
     movementMap: { value: null as Texture | null },
     movementMaxLevel: { value: 0 },
-    anyMoving: { value: true },
     historyMap: { value: null as Texture | null },
     previousViewProjection: { value: new Matrix4() },
-    cameraMoved: { value: false },
     depthTolerance: { value: 0.02 },
     sharpEdge: { value: 1 },
     refreshSlot: { value: 0 },
     refreshBlend: { value: refresh?.blend ?? 0 },
     lightPosition: { value: pcss.camera.position },
   };
-  return screenMaterial(FRAGMENT(pcss), uniforms, {
+}
+
+/** The resolve pass in one variant, on `uniforms` (resolveUniforms, shared by the variants). */
+export function temporalResolveMaterial(pcss: PcssShadow, uniforms: Record<string, { value: unknown }>,
+  reconstruction: Reconstruction, refresh: RefreshOptions | null, ablation: Ablation, variant: ResolveVariant): RawShaderMaterial {
+  const material = screenMaterial(FRAGMENT(pcss), {}, {
     RECONSTRUCTION_CATMULL_ROM: Number(reconstruction === "catmull-rom"),
     TILED_REFRESH: Number(refresh !== null),
     REFRESH_TILE: refresh?.tile ?? 1,
     REFRESH_PERIOD: refresh?.period ?? 1,
     HARD_SHADOW_LOOKUP: Number(ablation.hardShadowLookup ?? false),
     UNMARKED: Number(ablation.unmarked ?? false),
-    LIGHT_MOVED: Number(lightMoved),
+    LIGHT_MOVED: Number(variant.lightMoved),
+    MOVEMENT: Number(variant.movement),
+    CAMERA_MOVED: Number(variant.cameraMoved),
   });
+  material.uniforms = uniforms;
+  return material;
 }

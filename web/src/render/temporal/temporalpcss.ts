@@ -1,15 +1,16 @@
 // Fast PCSS by temporal coherence (Schwärzler et al., i3D 2013; thesis chapter 4): PCSS values are kept
 // in a history buffer and reused where they reproject validly and the movement map says no moving object
 // can reach them; PCSS runs only for the rest. Moving objects are those on MOVING_LAYER (see setMoving).
-import { Camera, Matrix4, Object3D, Scene, Texture, WebGLRenderer } from "three";
+import { Camera, Matrix4, Object3D, RawShaderMaterial, Scene, Texture, WebGLRenderer } from "three";
 import { MOVING_LAYER, PcssOptions, PcssShadow } from "../pcss";
 import { FullscreenPass } from "../common/fullscreen";
 import { GBuffer } from "../common/gbuffer";
-import { present } from "./composite";
+import { Presenter } from "./composite";
 import { HistoryBuffers } from "./history";
 import { MovementOrder, MovementShadowPass } from "./movementmap";
 import { ShadowRenderer } from "./pcssframe";
-import { Ablation, RefreshOptions, temporalResolveMaterial } from "./resolve";
+import { Ablation, RefreshOptions, ResolveVariant, resolveUniforms, temporalResolveMaterial } from "./resolve";
+import type { Reconstruction } from "./reproject";
 
 /** 4.3.3: periodic tiled refresh with bilinear reprojection, or Catmull-Rom reprojection alone. */
 export type ErrorControl = "tiled-refresh" | "catmull-rom";
@@ -40,9 +41,13 @@ export class TemporalPcss implements ShadowRenderer {
   private readonly movement: MovementShadowPass;
   private readonly history: HistoryBuffers;
   private readonly fullscreen = new FullscreenPass();
-  private readonly material;
-  /** the same pass for frames whose light moved, sharing the uniforms */
-  private readonly lightMovedMaterial;
+  private readonly presenter = new Presenter();
+  private readonly uniforms: Record<string, { value: unknown }>;
+  /** the resolve pass's variants (ResolveVariant), compiled when first needed, sharing `uniforms` */
+  private readonly materials = new Map<string, RawShaderMaterial>();
+  private readonly reconstruction: Reconstruction;
+  private readonly refresh: RefreshOptions | null;
+  private readonly ablation: Ablation;
   private readonly viewProjection = new Matrix4();
   private readonly lightViewProjection = new Matrix4();
   private readonly previousLightViewProjection = new Matrix4();
@@ -64,11 +69,10 @@ export class TemporalPcss implements ShadowRenderer {
       throw new RangeError(`TemporalPcss: refresh tile and period must be positive integers, got ${refresh.tile}, ${refresh.period}`);
     }
     this.refreshPeriod = refresh?.period ?? 1;
-    const reconstruction = errorControl === "catmull-rom" ? "catmull-rom" : "bilinear";
-    this.material = temporalResolveMaterial(this.pcss, reconstruction, refresh, ablation);
-    this.lightMovedMaterial = temporalResolveMaterial(this.pcss, reconstruction, refresh, ablation, true);
-    this.lightMovedMaterial.uniforms = this.material.uniforms;
-    const u = this.material.uniforms;
+    this.reconstruction = errorControl === "catmull-rom" ? "catmull-rom" : "bilinear";
+    this.refresh = refresh;
+    this.ablation = ablation;
+    const u = this.uniforms = resolveUniforms(this.pcss, refresh);
     u.gPosition.value = this.gbuffer.position;
     u.gNormal.value = this.gbuffer.normal;
     u.movementMap.value = this.movement.movementMap;
@@ -80,26 +84,38 @@ export class TemporalPcss implements ShadowRenderer {
   get shadow(): Texture { return this.history.latest; }
   get status(): Texture { return this.history.latestStatus; }
 
-  present(renderer: WebGLRenderer): void { present(renderer, this.history.latestTarget, 1); }
+  present(renderer: WebGLRenderer): void { this.presenter.render(renderer, this.history.latestStatus); }
+
+  private material(variant: ResolveVariant): RawShaderMaterial {
+    const key = `${+variant.lightMoved}${+variant.movement}${+variant.cameraMoved}`;
+    let material = this.materials.get(key);
+    if (!material) {
+      material = temporalResolveMaterial(this.pcss, this.uniforms, this.reconstruction, this.refresh, this.ablation, variant);
+      this.materials.set(key, material);
+    }
+    return material;
+  }
 
   render(renderer: WebGLRenderer, scene: Scene, camera: Camera): void {
-    const { pcss, material } = this;
-    const u = material.uniforms;
+    const { pcss, uniforms: u } = this;
     pcss.update();
     this.lightViewProjection.multiplyMatrices(pcss.camera.projectionMatrix, pcss.camera.matrixWorldInverse);
     const lightMoved = this.frames > 0 && !this.lightViewProjection.equals(this.previousLightViewProjection);
     this.previousLightViewProjection.copy(this.lightViewProjection);
-    u.anyMoving.value = this.movement.render(renderer, scene, pcss, lightMoved);
+    const movement = this.movement.render(renderer, scene, pcss, lightMoved);
     this.gbuffer.render(renderer, scene, camera);   // updates camera.matrixWorldInverse
 
     // last frame's view-projection is still in the uniform
     this.viewProjection.multiplyMatrices(camera.projectionMatrix, camera.matrixWorldInverse);
-    u.cameraMoved.value = !this.viewProjection.equals(u.previousViewProjection.value);
+    const previousViewProjection = u.previousViewProjection.value as Matrix4;
+    const cameraMoved = !this.viewProjection.equals(previousViewProjection);
     u.historyMap.value = this.history.previous;
     u.refreshSlot.value = this.frames % this.refreshPeriod;
-    this.fullscreen.render(renderer, lightMoved ? this.lightMovedMaterial : material, this.history.current);
+    // a moved light recomputes everything: neither the movement map nor the camera matter then
+    const variant = lightMoved ? { lightMoved, movement: false, cameraMoved: false } : { lightMoved, movement, cameraMoved };
+    this.fullscreen.render(renderer, this.material(variant), this.history.current);
 
-    u.previousViewProjection.value.copy(this.viewProjection);
+    previousViewProjection.copy(this.viewProjection);
     this.history.swap();
     this.frames++;
   }
@@ -110,6 +126,6 @@ export class TemporalPcss implements ShadowRenderer {
   }
 
   dispose(): void {
-    [this.pcss, this.gbuffer, this.movement, this.history, this.fullscreen, this.material, this.lightMovedMaterial].forEach((d) => d.dispose());
+    [this.pcss, this.gbuffer, this.movement, this.history, this.fullscreen, this.presenter, ...this.materials.values()].forEach((d) => d.dispose());
   }
 }
