@@ -416,7 +416,10 @@ def _write_reconstruction(store: Store, cloud: PointCloud, reconstruction, param
         if cloud.colors is not None:
             store.put_array("colors", cloud.colors)
     store.put_array("labels", reconstruction.segments.astype(np.int32))
-    model = _initial_model(reconstruction.planes, model_polygons_of(reconstruction), r_max, search=True)
+    # a closed reconstruction is welded: its coincident corners are all its adjacency, and a fresh
+    # search could only add matches onto short edges nearby that would pull it open
+    closed = bool(reconstruction.snapping and reconstruction.snapping.get("watertight"))
+    model = _initial_model(reconstruction.planes, model_polygons_of(reconstruction), r_max, search=not closed)
     counts = np.bincount(reconstruction.segments[reconstruction.segments >= 0], minlength=len(reconstruction.planes))
     for k in model.segments:
         model.segments[k]["points"] = int(counts[k])
