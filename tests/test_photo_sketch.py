@@ -128,3 +128,32 @@ def test_closing_corner_and_extra_columns_are_accepted(photo):
     with_width = np.column_stack([segments, np.ones(len(segments))])          # the store's (L, 5) rows
     result = snap_sketch(sketch, with_width, (pinhole().width, pinhole().height))
     assert len(result.corners) == 4 and np.hypot(*(result.corners - truth).T).max() < 2.0
+
+
+def _rectangle_lines(x0: float, y0: float, x1: float, y1: float) -> np.ndarray:
+    return np.array([[x0, y0, x1, y0], [x1, y0, x1, y1], [x1, y1, x0, y1], [x0, y1, x0, y0]], dtype=np.float64)
+
+
+def test_nested_outlines_snap_to_the_outermost_that_ends_with_the_edge():
+    """A window's opening (200..300 x 150..230 px) round its frame's edge (4 px inside) and the
+    glass's (9 px inside), all full length: a sketch 8 px off snaps to the opening. Not to a stone
+    surround 30 px out (beyond a fifth of the window's size), a sill line 4 px below that runs on
+    past the corners, or a brick course 3 px above the top made of short pieces; a short-range snap
+    (a suggestion's finishing snap) keeps the best-supported line near it, the frame's."""
+    opening = np.array([[200.0, 150.0], [300.0, 150.0], [300.0, 230.0], [200.0, 230.0]])
+    segments = np.concatenate([
+        _rectangle_lines(200, 150, 300, 230), _rectangle_lines(204, 154, 296, 226),
+        _rectangle_lines(209, 159, 291, 221),
+        _rectangle_lines(170, 120, 330, 260),                                     # the surround
+        [[120.0, 234.0, 380.0, 234.0]],                                           # the sill, 4 px below
+        [[x, 147.0, x + 10.0, 147.0] for x in np.arange(196.0, 300.0, 12.0)],     # mortar pieces above
+    ])
+    rng = np.random.default_rng(4)
+    for _ in range(10):
+        sketch = opening + rng.uniform(-8, 8, opening.shape)
+        result = snap_sketch(sketch, segments, distance_tolerance=12.0)
+        assert result.snapped.all()
+        assert np.hypot(*(result.corners - opening).T).max() < 1e-6, (sketch, result.corners)
+    frame = np.array([[204.0, 154.0], [296.0, 154.0], [296.0, 226.0], [204.0, 226.0]])
+    finished = snap_sketch(frame + 0.5, segments, distance_tolerance=2.0)
+    assert np.hypot(*(finished.corners - frame).T).max() < 1e-6

@@ -9,26 +9,30 @@ whose reveal is hidden the wall's edge occludes the frame, on the other side the
 reveal (the recessed pane's own edge, 2-5 px inside, is the reveal's far edge). Each sketch moves
 every corner by up to 10 px along each axis (10 seeds per sighting).
 
-Measured (python -m pytest tests/test_photo_sketch_synthetic.py -s): 17 of 280 sketches (6 %)
-have all four corners within 2 px with the short-edge angle and the short-piece pooling of
-photo/sketch.py, 9 (3 %) before them. Preferring the outermost of nested outlines reached 61
-(22 %) but is not used: it put a window sketched on a recessed pane's plane 0.32 m off in the
-editor's multi-shot test (tests/test_web_photo.py), the opening's outline lifted onto the pane's
-plane landing beside the pane; the texture figures below were measured with it.
-Still far from the acceptance (all of them), mostly because of the texture and the lighting:
-(1) a light reveal in shade beside the sunlit wall, or the grey frame beside light plaster, has
-the wall's grey level, so that side of the outline has no LSD segment; (2) in steep views the
-reveal hides the frame on one side, where the wall meets the glass, whose sky reflection at the
-top has the grey level of brick; (3) on plaster the thin visible strip of frame puts LSD's
-segment 1.5-2 px inside the outline. Texture changes reach more but break other tests (measured
-with these rules, or the reach alone): mid-tone plaster (0.72 of light) 98-105 of 280, plus
-reveals painted like the frames 134, plus white reveals instead 161, plus light frames only and
-darker glass 208 (74 %).
-Any darker plaster (0.85, 0.8, 0.72) moves the top suggestion of tests/test_photo_edit.py 3.4-3.6
-px from the pane corners it is measured against (limit 3.0 px, all four corners shifted alike);
-white reveals lower the correct top suggestions of tests/test_photo_synthetic.py to 8 of 14
-(limit 80 %); light frames or darker glass change the sparse cloud so that tests/test_photo_3d.py
-finds a plane for the plaster gable end (it expects none).
+The truth is the same for every photo test that sketches a window in the facade: the outline a
+user traces, the opening (tests/test_photo_synthetic.py measures its suggestions against it too).
+The editor's tests (tests/test_photo_edit.py, tests/test_web_photo.py) sketch the recessed pane
+instead and lift it onto the pane's own plane, so the pane is their truth, in 3D and in pixels.
+
+Measured (python -m pytest tests/test_photo_sketch_synthetic.py -s, 2026-12-17): 139 of 280
+sketches (50 %) have all four corners within 2 px. Before: 17 (6 %). Each of the two changes alone:
+the nested-outline rule of photo/sketch.py (the outermost of nested, well-supported outlines
+that end with the edge) on the old textures 56 (20 %); the textures of synth/textures.py (walls a
+mid-tone paint of the light plaster the reveals keep, so the light frames and reveals stand out)
+with the old rule 42 (15 %). The same measurement on two other networks (12 photos, 640 x 480):
+gable seed 2 35 -> 120 of 190 (18 % -> 63 %), hip seed 1 17 -> 163 of 260 (7 % -> 63 %). Not the
+acceptance (all of them): on this network LSD finds a line within 1.5 px of all four outline
+edges in only 17 of the 28 sightings (of 101 of the 112 edges); the misses are, mostly, a top or
+bottom reveal (a soffit in shade, a sill in sun) about as bright as the mid-tone wall, so that
+only its inner edge, 1.5-2.5 px inside the outline, shows, and steep views (windows 30-50 px
+wide) whose short sides have broken pieces or none. Tried this session and not kept (rates with
+the nested rule, each on that experiment's textures): ambient occlusion of reveals and panes by
+the recess's sky view (14 % on the old textures: it dims the light frames and reveals to the
+wall's tone); mid-tone frames in plaster walls (51 %, but
+tests/test_synth_photos.py needs the frame's edge against the glass to be the window's strongest
+albedo step, and the sparse cloud lost the window points tests/test_photo_edit.py lifts onto);
+LSD at its own scale 1.0 instead of OpenCV's 0.8 (+15 %, but the right edge of Sceaux's window
+in tests/test_photo_real.py loses its segment).
 """
 
 from __future__ import annotations
@@ -83,4 +87,4 @@ def test_ten_pixel_window_sketches_snap_within_two_pixels(sightings):
             total += 1
     print(f"window sketches 10 px off: {within} of {total} ({within / total:.0%}) snap within 2 px")
     assert total >= 200
-    assert within >= 0.05 * total, (within, total)
+    assert within >= 0.45 * total, (within, total)

@@ -17,10 +17,8 @@ shots beyond what repositioning by a translation can make up for (measured 0 of 
 correct). On its plane the projection is exact up to the sketch, and the 2 px finishing snap keeps
 the outline from being pulled onto the frame and glass lines inside it.
 
-Not here: edge snapping of sketches with corners up to 10 px off onto these windows (measured
-well below a majority within 2 px: the glass edge 5 px inside the 7 cm frame and the brick joints
-outside it compete with the outline, and on plaster the light frame barely shows); see the report
-of the session that wrote this file.
+Not here: edge snapping of sketches with corners up to 10 px off onto these windows, against the
+same truth (the opening): tests/test_photo_sketch_synthetic.py (50 % within 2 px, measured there).
 """
 
 from __future__ import annotations

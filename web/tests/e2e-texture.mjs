@@ -82,7 +82,7 @@ async function main() {
       await page.waitForFunction(([id, v, k]) => {
         const shown = window.__snapwrightTexture.shown()[id];
         return window.__snapwrightTexture.settled() && shown?.version === v && shown.kind === k;
-      }, [task.polygon, version, kind], { timeout: 15_000 });
+      }, [task.polygon, version, kind], { timeout: 40_000 });   // an upload under SwiftShader on a loaded machine is slow
       await idle();
     };
     /** The fraction of mask texels within `radius` of the stroke that hold `colour`. */

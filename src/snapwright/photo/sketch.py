@@ -12,11 +12,20 @@ edge's distance band is at most atan(2 x tolerance / length) off it, so a short 
 much (a window seen obliquely has sides of 30-60 px, whose 10 px sketches are often more than 10
 degrees off).
 
-Nested outlines (the opening, the frame's inner edge round the glass, a reveal edge: parallel
-lines a few pixels apart) are left to the distance-weighted support: preferring the outermost
-raised the synthetic rate (6 % -> 22 %) but put a window sketched on a recessed pane's plane
-0.32 m off in the editor's multi-shot test, since the opening's outline lifted onto the pane's
-plane lands beside the pane.
+Nested outlines, beyond the thesis (6.5.2 takes a nearly parallel, close line): a window's opening
+encloses the frame's edge and the glass's, parallel lines 2-8 px inside it and about as well
+supported, and a sketch with corners 10 px off cannot tell them apart by distance. Where the
+distance band is wider than NESTED_REACH pixels, an edge therefore takes the outermost of the
+lines that pool nearly the best-scored one's support (NESTED_SUPPORT) with a piece of a quarter
+of the edge (a brick course's short mortar pieces pool as well), lie within NESTED_DEPTH of the
+sketch's size outside the best-scored line (a stone surround lies further out) and end with the
+edge (a sill, a lintel or a string course runs on past the corners); the best-scored line may
+itself fail these tests and give way to one inside it. Measured on synthetic windows (issue 10,
+tests/test_photo_sketch_synthetic.py, gable seed 1): 56 of 280 sketches within 2 px instead of 17
+on the old textures, 139 instead of 42 on the present ones. An unbounded outermost rule (22 % then)
+put a window sketched on a recessed pane's plane 0.32 m off in the editor's multi-shot test and
+snaps Sceaux's window (tests/test_photo_real.py) to its surround 45 px out; a short-range snap (a
+suggestion's finishing snap, 2 px) keeps the best-scored line.
 
 Corners become the intersections of consecutive edge lines; an edge without a match keeps
 its sketched line, so its corners slide along it to meet snapped neighbours, and a corner between
@@ -42,6 +51,20 @@ DISTANCE_FRACTION = 0.015
 #: (short pieces' directions are uncertain by a few degrees; the middle-and-direction test
 #: alone allows 2; 4 fails the Strecha corner of tests/test_photo_real.py)
 SHORT_TURN = 3.0
+#: nested outlines (see the module docstring): with a distance band wider than this many pixels
+#: an edge takes the outermost line that
+NESTED_REACH = 4.0
+#: ... pools at least this share of the best-scored line's support,
+NESTED_SUPPORT = 0.8
+#: ... has a piece of at least this share of the edge's length (mortar pieces are a brick long),
+NESTED_PIECE = 0.25
+#: ... lies at most this share of the sketch's smaller extent outside the best-scored line,
+NESTED_DEPTH = 0.2
+#: ... and ends with the edge: long pieces on its line cover at most NESTED_OPEN of the stretches
+#: from NESTED_GAP to NESTED_GAP + NESTED_EXT edge lengths past either end
+NESTED_OPEN = 0.3
+NESTED_GAP = 0.25
+NESTED_EXT = 0.3
 
 
 @dataclass(frozen=True)
@@ -137,7 +160,9 @@ def snap_sketch(sketch: np.ndarray, segments: np.ndarray | PreparedSegments,
     ``collinear_tolerance`` pixels and 2 degrees) pool their overlap with the edge; the line with the
     most overlap, discounted by its distance, wins when that overlap is at least ``min_overlap`` of
     the edge's length; a short edge accepts lines as far off its direction as its distance band
-    allows (see the module docstring).
+    allows (see the module docstring). With a distance band wider than NESTED_REACH pixels, an
+    edge takes the outermost of the nested outlines that pass the NESTED_* tests instead (see the
+    module docstring).
     Consecutive lines closer than ``min_corner_angle`` degrees to parallel do not intersect
     reliably: their corner is the sketched corner moved onto them instead.
     """
@@ -156,10 +181,18 @@ def snap_sketch(sketch: np.ndarray, segments: np.ndarray | PreparedSegments,
     if not 0 < angle_tolerance < 90:
         raise SnapwrightError(f"must lie between 0 and 90 degrees, got {angle_tolerance}", "angle_tolerance")
     count = len(corners)
+    x, y = corners[:, 0], corners[:, 1]
+    # +1 when the left normal of each edge points out of the sketch (a negative shoelace area)
+    outward = -1.0 if np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)) > 0 else 1.0
+    # how far outside the best line a nested outline may lie (none for a short-range snap)
+    nest = NESTED_DEPTH * float(np.ptp(corners, axis=0).min()) if distance_tolerance > NESTED_REACH else 0.0
 
     # every segment that could be near any edge: boxes overlapping the sketch's box, grown
-    low = corners.min(axis=0) - distance_tolerance
-    high = corners.max(axis=0) + distance_tolerance
+    # (and, to test where a line ends, the stretches past the edges' ends)
+    reach = (NESTED_GAP + NESTED_EXT) * float(np.ptp(corners, axis=0).max()) if nest else 0.0
+    grow = distance_tolerance + reach
+    low = corners.min(axis=0) - grow
+    high = corners.max(axis=0) + grow
     box = prepared.box
     near = np.flatnonzero((box[:, 0] <= high[0]) & (box[:, 2] >= low[0]) &
                           (box[:, 1] <= high[1]) & (box[:, 3] >= low[1]))
@@ -212,8 +245,15 @@ def snap_sketch(sketch: np.ndarray, segments: np.ndarray | PreparedSegments,
             ((ends_off <= collinear_tolerance) & (turn <= sin_short))
         pooled = np.minimum(together @ overlap_c, edge_length)
         score = pooled * (1.0 - 0.5 * distance / distance_tolerance)
-        best = int(np.argmax(score))
-        if pooled[best] < min_overlap * edge_length:
+
+        def continues(k: int) -> float:
+            return _continuation(middle[k], u[k], start, end, a, d, edge_length, NESTED_GAP * edge_length,
+                                 max(NESTED_EXT * edge_length, 4.0), collinear_tolerance, sin_short,
+                                 NESTED_PIECE * edge_length)
+
+        best = _choose(score, pooled, together, overlap_c, middle, a, normal * outward, edge_length, min_overlap,
+                       nest, continues)
+        if best is None:
             continue
         members = np.flatnonzero(together[best])
         lines[i] = _fit_line(p[members], q[members], length[rows[members]], u[best])
@@ -269,3 +309,57 @@ def _foot(line: np.ndarray, point: np.ndarray) -> np.ndarray:
     """The closest point of a line (x, y, dx, dy) to ``point``."""
     origin, d = line[:2], line[2:]
     return origin + ((point - origin) @ d) * d
+
+
+def _choose(score: np.ndarray, pooled: np.ndarray, together: np.ndarray, overlap: np.ndarray,
+            middle: np.ndarray, origin: np.ndarray, outward: np.ndarray, edge_length: float, min_overlap: float,
+            nest: float, continues) -> int | None:
+    """The candidate (an index into ``score``) an edge snaps to, or None when the best-scored line
+    covers less than ``min_overlap`` of the edge. That is the best-scored line, or with ``nest`` > 0
+    pixels the outermost (along ``outward`` from ``origin``) of the distinct lines (each with its
+    collinear pieces ``together``) that pass the NESTED_* tests and lie at most ``nest`` pixels
+    outside the best-scored one, which may itself fail them (a brick course, a sill); the
+    best-scored line when none passes. ``continues(j)``: line j's continuation past the edge's ends."""
+    order = np.argsort(-score)
+    best = int(order[0])
+    if pooled[best] < min_overlap * edge_length:
+        return None
+    if nest <= 0:
+        return best
+    base = float((middle[best] - origin) @ outward)
+    taken = np.zeros(len(score), dtype=bool)
+    chosen, outermost = best, -np.inf
+    for j in order:
+        if taken[j]:
+            continue
+        taken |= together[j]
+        out = float((middle[j] - origin) @ outward)
+        if out <= outermost or out > base + nest:
+            continue
+        longest = float(np.max(np.where(together[j], overlap, 0.0)))
+        if pooled[j] >= max(min_overlap * edge_length, NESTED_SUPPORT * pooled[best]) and \
+                longest >= NESTED_PIECE * edge_length and continues(j) <= NESTED_OPEN:
+            chosen, outermost = int(j), out
+    return chosen
+
+
+def _continuation(point: np.ndarray, direction: np.ndarray, start: np.ndarray, end: np.ndarray,
+                  origin: np.ndarray, along: np.ndarray, edge_length: float, gap: float, reach: float,
+                  tolerance: float, sin_turn: float, min_piece: float) -> float:
+    """The share of the two stretches of the line (``point``, ``direction``) beyond the edge
+    (``origin``, ``along``, ``edge_length``), ``gap`` to ``gap + reach`` pixels past either end,
+    that segments (``start``, ``end``) of at least ``min_piece`` pixels lying on the line (both ends
+    within ``tolerance`` pixels, turned by at most asin(``sin_turn``)) cover."""
+    side = np.array([-direction[1], direction[0]])
+    u = end - start
+    u = u / np.maximum(np.hypot(u[:, 0], u[:, 1]), 1e-12)[:, None]
+    on = (np.abs((start - point) @ side) <= tolerance) & (np.abs((end - point) @ side) <= tolerance) & \
+        (np.abs(u @ side) <= sin_turn) & (np.hypot(*(end - start).T) >= min_piece)
+    if not on.any():
+        return 0.0
+    s1, s2 = (start[on] - origin) @ along, (end[on] - origin) @ along
+    lo, hi = np.minimum(s1, s2), np.maximum(s1, s2)
+    covered = 0.0
+    for z0, z1 in ((-gap - reach, -gap), (edge_length + gap, edge_length + gap + reach)):
+        covered += min(float(np.clip(np.minimum(hi, z1) - np.maximum(lo, z0), 0, None).sum()), reach)
+    return covered / (2 * reach)

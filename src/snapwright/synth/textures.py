@@ -10,14 +10,15 @@ Line patterns (mortar, tile gaps, window frames, slab joints) are box-filtered a
 over each texel, so the baked images do not alias; noise is value noise made by OpenCV's
 bicubic upscaling of seeded random lattices.
 
-Materials (:data:`MATERIALS`): ``plaster`` (low-frequency noise only: almost no image features,
-the holes real photogrammetry has on uniform walls), ``brick`` (running bond with mortar),
-``reveal`` (the smooth inner sides of window and door openings), ``tiles`` (staggered rows of
-roof tiles with the shadow line of each overlapping row), ``flat_roof`` (gravel), ``window``
-(frame, mullion and transom around glass that reflects a sky gradient), ``door`` (wooden door
-with frame, panels and a handle), ``balcony`` (concrete), ``paving`` (slabs around the
-building), ``grass`` (beyond); on the occluders in front of the facades
-(:mod:`snapwright.synth.occluders`): ``bark`` (tree trunks), ``foliage`` (leafy crowns),
+Materials (:data:`MATERIALS`): ``plaster`` (a mid-tone paint with low-frequency noise only:
+almost no image features, the holes real photogrammetry has on uniform walls), ``brick`` (running
+bond with mortar), ``reveal`` (the smooth light plaster of the inner sides of window and door
+openings: the wall is a mid-tone paint of it, so light frames and reveals stand out against it
+as on painted facades), ``tiles`` (staggered rows of roof tiles with the shadow line of each
+overlapping row), ``flat_roof`` (gravel), ``window`` (frame, mullion and transom around glass that
+reflects a sky gradient), ``door`` (wooden door with frame, panels and a handle), ``balcony``
+(concrete), ``paving`` (slabs around the building), ``grass`` (beyond); on the occluders in front
+of the facades (:mod:`snapwright.synth.occluders`): ``bark`` (tree trunks), ``foliage`` (leafy crowns),
 ``car`` (paint of a given ``paint`` colour), ``car_glass`` (dark glass with a soft reflection),
 ``metal`` (painted poles and street lamps).
 """
@@ -38,6 +39,7 @@ TEXEL = {"plaster": 0.02, "brick": 0.01, "reveal": 0.01, "tiles": 0.01, "flat_ro
          "car": 0.01, "car_glass": 0.01, "metal": 0.005}
 
 MAX_TEXELS = 4_000_000   # per texture: a larger region is baked coarser
+PAINT = 0.72             # plaster walls: this fraction of the light plaster of the reveals
 
 
 @dataclass(frozen=True)
@@ -51,6 +53,7 @@ class Palette:
     frame: np.ndarray
     door: np.ndarray
     brick_axis: int          # walls whose normal is mostly along this world axis (0: x, 1: y) are brick
+    reveal: np.ndarray       # the light plaster of openings' reveals (plaster walls are PAINT times it)
 
     @staticmethod
     def from_seed(seed: int) -> "Palette":
@@ -61,8 +64,12 @@ class Palette:
         frames = [(0.94, 0.94, 0.92), (0.86, 0.84, 0.76), (0.78, 0.80, 0.80)]
         doors = [(0.42, 0.26, 0.14), (0.20, 0.30, 0.24), (0.50, 0.14, 0.12)]
         pick = lambda options: np.array(options[int(rng.integers(len(options)))], dtype=np.float32)  # noqa: E731
-        return Palette(pick(plasters), pick(bricks), np.array([0.74, 0.72, 0.68], np.float32), pick(tiles),
-                       pick(frames), pick(doors), int(rng.integers(2)))
+        light = pick(plasters)
+        # the walls a mid-tone paint of that plaster, the reveals the light plaster itself: light
+        # window frames stand out against such walls, as on most painted facades (against a
+        # near-white wall a light frame leaves the window's outline without an edge in a photo)
+        return Palette(light * PAINT, pick(bricks), np.array([0.74, 0.72, 0.68], np.float32), pick(tiles),
+                       pick(frames), pick(doors), int(rng.integers(2)), light)
 
 
 @dataclass
@@ -195,7 +202,7 @@ def _plaster(u, v, texel, extent, palette, rng):
 
 def _reveal(u, v, texel, extent, palette, rng):
     rows, columns = v.shape[0], u.shape[1]
-    return np.minimum(palette.plaster * 1.04, 1) * (1 + 0.01 * _noise(rows, columns, texel, 0.3, rng)[..., None])
+    return np.minimum(palette.reveal * 1.04, 1) * (1 + 0.01 * _noise(rows, columns, texel, 0.3, rng)[..., None])
 
 
 def _brick(u, v, texel, extent, palette, rng):
