@@ -12,6 +12,7 @@ import shapely
 
 from snapwright import SnapwrightError
 from snapwright.evaluate.faces import compare_faces
+from snapwright.geometry import edge_use_counts
 from snapwright.io import PointCloud, read_cloud, read_mesh
 from snapwright.labels import UNLABELLED
 from snapwright.recon import reconstruct
@@ -161,11 +162,23 @@ def test_degenerate_clouds_give_no_polygons_and_no_crash(points):
     assert result.report()["points"] == len(points)
 
 
-def test_city3d_simple_houses_come_out_closed():
-    # airborne scans: roofs only, walls are extruded; a regression bound on real data
-    # (BENCHMARKS.md lists every file; the rest still leave gaps between roof parts)
-    closed = 0
+def test_city3d_simple_houses_come_out_closed(tmp_path):
+    # airborne scans: roofs only; walls are extruded where snapping closed the roofs, and the
+    # 2.5D closure (snap.roofprisms) stands the roof planes on the ground where it did not
+    # (BENCHMARKS.md lists every file; block_001 takes too long for the suite); closed as the
+    # projects the editor opens, too (a project keeps every polygon planar: a bent face opens it)
+    from snapwright.model.project import Project
+    closures = []
     for path in sorted(shared_data("city3d").glob("building_*.ply")):
-        result = reconstruct(read_cloud(path))
-        closed += bool(result.snapping and result.snapping["watertight"])
-    assert closed >= 15
+        cloud = read_cloud(path)
+        result = reconstruct(cloud)
+        assert result.snapping["watertight"], path
+        assert all(count == 2 for count in edge_use_counts(result.mesh).values()), path
+        closures.append(result.snapping["closure"])
+        project = Project.from_reconstruction(tmp_path / f"{path.stem}.snapwright", cloud, result, {}, source=path)
+        try:
+            assert project.closed, path
+        finally:
+            project.close()
+    assert len(closures) == 40 and "lod1" not in closures
+    assert closures.count("snapped") >= 5 and closures.count("2.5d") >= 30

@@ -272,13 +272,39 @@ def test_a_flat_open_loop_gets_a_cap_and_a_lone_polygon_does_not():
     # a box without its top: the flat open loop is capped, closing it
     v = np.array([(x, y, z) for z in (0, 1) for y in (0, 1) for x in (0, 1)], dtype=np.float64)
     sides = [[0, 1, 5, 4], [1, 3, 7, 5], [3, 2, 6, 7], [2, 0, 4, 6], [0, 2, 3, 1]]
-    capped, count = cap_planar_loops(PolygonMesh(v, sides), 1e-6)
+    capped, count, _ = cap_planar_loops(PolygonMesh(v, sides), 1e-6)
     assert count == 1 and set(edge_use_counts(capped).values()) == {2}
     assert np.allclose(capped.vertices[capped.faces[-1]][:, 2], 1.0)
     assert newell_normal(capped.vertices[capped.faces[-1]])[2] > 0.99      # facing out, up
     # a single square is not closed by doubling it
-    alone, count = cap_planar_loops(PolygonMesh(v[:4], [[0, 1, 3, 2]]), 1e-6)
+    alone, count, _ = cap_planar_loops(PolygonMesh(v[:4], [[0, 1, 3, 2]]), 1e-6)
     assert count == 0 and len(alone.faces) == 1
+
+
+def test_a_chimney_standing_on_a_roof_opens_the_roof_instead_of_a_cap_inside_the_house():
+    from scipy.spatial.transform import Rotation
+    from snapwright.io import PolygonMesh
+    from snapwright.snap.close import cap_planar_loops
+    # a closed 4 x 4 x 2 house; a chimney's walls and top over [1, 2] x [1, 2] reach down onto its
+    # roof, whose face knows nothing of them; tilted, so the roof is not level
+    house = np.array([(x, y, z) for z in (0, 2) for y in (0, 4) for x in (0, 4)], dtype=np.float64)
+    chimney = np.array([(x, y, z) for z in (2, 3) for y in (1, 2) for x in (1, 2)], dtype=np.float64)
+    box = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [1, 3, 7, 5], [3, 2, 6, 7], [2, 0, 4, 6]]
+    walls_and_top = [[8 + a for a in face] for face in box[1:]]
+    tilt = Rotation.from_euler("x", 30, degrees=True)
+    vertices = tilt.apply(np.vstack([house, chimney]))
+    mesh = PolygonMesh(vertices, box + walls_and_top, objects=[f"polygon_{k}" for k in range(11)])
+    closed, caps, seated = cap_planar_loops(mesh, 1e-6)
+    assert (caps, seated) == (0, 1)
+    assert set(edge_use_counts(closed).values()) == {2}          # one closed solid by vertex index
+    roof = [f for f, o in zip(closed.faces, closed.objects) if o == "polygon_1"]
+    triangles = [closed.vertices[f[[0, k, k + 1]]] for f in roof for k in range(1, len(f) - 1)]
+    roof_area = sum(0.5 * np.linalg.norm(np.cross(t[1] - t[0], t[2] - t[0])) for t in triangles)
+    assert roof_area == pytest.approx(16 - 1)                     # the roof less the chimney's footprint
+    assert all(newell_normal(closed.vertices[f]) @ tilt.apply([0, 0, 1]) > 0.999 for f in roof)
+    import trimesh
+    solid = trimesh.Trimesh(closed.vertices, [f[[0, k, k + 1]] for f in closed.faces for k in range(1, len(f) - 1)])
+    assert solid.is_watertight and solid.volume == pytest.approx(4 * 4 * 2 + 1)
 
 
 def test_model_polygons_are_the_written_faces():

@@ -128,7 +128,8 @@ def _reconstruct(args: argparse.Namespace) -> None:
     closed = ""
     if report["snapped"]:
         snapping = report["snapping"]
-        closed = (", an LoD1 block (too few planes for more)" if snapping["lod1"] else
+        lod1_reason = "too few planes for more" if not report["segments"] else "its planes gave no closed model"
+        closed = (f", an LoD1 block ({lod1_reason})" if snapping["lod1"] else
                   ", watertight" if snapping["watertight"] else
                   f", not closed: {snapping['boundary_edges']} boundary / {snapping['nonmanifold_edges']} "
                   "non-manifold edges")

@@ -205,13 +205,12 @@ def reconstruct(cloud: PointCloud, debug_dir: str | os.PathLike | None = None,
             open_ground=settings.open_ground, ground_z=settings.ground_z, points=points,
             point_segments=labels, noise=_noise(points, labels, planes))
         model, mesh, snapping = snapped.polygons, snapped.mesh, snapped.report
-        snapping["lod1"] = False
         lap("snapping")
     elif settings.snap:
         block = lod1_block(points, resolved["d_max"], settings.ground_z)
         if block is not None:
             mesh = block
-            snapping = {"lod1": True, "watertight": True, "faces": len(block.faces),
+            snapping = {"lod1": True, "closure": "lod1", "watertight": True, "faces": len(block.faces),
                         "boundary_edges": 0, "nonmanifold_edges": 0}
         lap("snapping")
     if pictures and mesh.faces:

@@ -101,7 +101,8 @@ def segment_planes(points: np.ndarray, normals: np.ndarray, settings: RansacSett
 
 
 def _draw(rng, points, normals, alive, remaining, tree, settings) -> np.ndarray:
-    """A batch of candidate planes, each through a random remaining point and two of its neighbours."""
+    """A batch of candidate planes, one per random remaining seed point: through it and two of its
+    neighbours, or, where that triple's plane disagrees with their normals, along its own normal."""
     seeds = rng.choice(alive, BATCH)
     _, near = tree.query(points[seeds], k=min(LOCAL_NEIGHBOURS, len(points)))
     usable = remaining[near] & (near != seeds[:, None])
@@ -109,17 +110,17 @@ def _draw(rng, points, normals, alive, remaining, tree, settings) -> np.ndarray:
     keys = np.where(usable, rng.random(near.shape), np.inf)
     order = np.argsort(keys, axis=1)[:, :2]
     chosen = np.take_along_axis(near, order, axis=1)
-    ok = np.isfinite(np.take_along_axis(keys, order, axis=1)).all(axis=1)
-    trio = np.stack([seeds, chosen[:, 0], chosen[:, 1]], axis=1)[ok]
+    trio = np.stack([seeds, chosen[:, 0], chosen[:, 1]], axis=1)
     corners = points[trio]
     normal = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
     length = np.linalg.norm(normal, axis=1)
-    good = length > 0
-    normal = normal[good] / length[good, None]
-    trio, corners = trio[good], corners[good]
+    normal = normal / np.where(length > 0, length, 1.0)[:, None]
     agree = np.all(np.abs(np.einsum("tkj,tj->tk", normals[trio], normal)) >= settings.normal_threshold, axis=1)
-    normal, corners = normal[agree], corners[agree]
-    return np.column_stack([normal, np.einsum("ij,ij->i", normal, corners[:, 0])])
+    good = np.isfinite(np.take_along_axis(keys, order, axis=1)).all(axis=1) & (length > 0) & agree
+    # where the noise exceeds the spacing a triple of neighbours rarely spans its face's plane; the
+    # seed's own normal (fitted to its neighbourhood) still does
+    normal = np.where(good[:, None], normal, normals[seeds])
+    return np.column_stack([normal, np.einsum("ij,ij->i", normal, points[seeds])])
 
 
 def _score(planes: np.ndarray, points: np.ndarray, normals: np.ndarray, settings: RansacSettings) -> np.ndarray:

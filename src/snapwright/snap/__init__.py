@@ -17,9 +17,11 @@ from shapely.geometry.polygon import orient
 from snapwright.geometry import connected_labels, edge_use_counts, newell_normal
 from snapwright.io.mesh import PolygonMesh
 from snapwright.model import PlanarPolygon, Plane
-from snapwright.snap.close import close_mesh
+from snapwright.snap.close import ClosedModel, close_mesh
+from snapwright.snap.lod1 import lod1_block
 from snapwright.snap.merge import merge_coplanar
 from snapwright.snap.optimize import Weights
+from snapwright.snap.roofprisms import close_airborne, looks_airborne
 from snapwright.snap.snapping import SnapSettings, SnapState, snap
 from snapwright.snap.soup import Soup
 
@@ -70,6 +72,22 @@ def snap_polygons(polygons: list[PlanarPolygon], settings: SnapSettings, *, open
     closing = time.perf_counter()
     closed = close_mesh(soup, state.matches, open_ground, ground_z, ground_band=settings.r_max,
                         points=points, point_segments=point_segments, noise=noise)
+    closure = "snapped"
+    if not open_ground and closed.mesh.faces and looks_airborne(soup.normals(), point_segments, soup.segments):
+        # roofs seen from the air: where extruding the outlines leaves the model open, puts an
+        # upper roof's walls through a lower roof or closes it only by bending faces, the roof
+        # planes stand on the ground as 2.5D prisms instead
+        ground = closed.ground_z if closed.ground_z is not None else ground_z
+        ground = float(closed.mesh.vertices[:, 2].min()) if ground is None else ground
+        prisms = close_airborne(soup, closed.mesh, ground, settings.r_max, points, noise)
+        if prisms is not None:
+            closed, closure = ClosedModel(prisms.mesh, True, prisms.ground_z, prisms.walls), "2.5d"
+        elif not _closed_by_index(closed.mesh):
+            # the last resort: an airborne model is never left open, its LoD1 block stands in
+            block = lod1_block(points if points is not None and len(points) >= 3 else soup.positions(),
+                               settings.r_max, ground)
+            if block is not None:
+                closed, closure = ClosedModel(block, True, ground, len(block.faces) - 2), "lod1"
     uses = list(edge_use_counts(closed.mesh).values())   # by vertex index: no welding tolerance
     boundary, nonmanifold = sum(1 for c in uses if c == 1), sum(1 for c in uses if c > 2)
     report = dict(state.report)
@@ -77,10 +95,16 @@ def snap_polygons(polygons: list[PlanarPolygon], settings: SnapSettings, *, open
     report["seconds"]["total"] = time.perf_counter() - clock
     report.update({"merged_coplanar": merged, "ground_added": closed.ground_added,
                    "walls_extruded": closed.walls_added, "stray_dropped": int(len(stray)),
-                   "holes_filled": len(unmatched), "caps_added": closed.caps_added, "ground_z": closed.ground_z,
+                   "holes_filled": len(unmatched), "caps_added": closed.caps_added,
+                   "seated_on_faces": closed.seated, "ground_z": closed.ground_z,
                    "faces": len(closed.mesh.faces), "boundary_edges": boundary,
-                   "nonmanifold_edges": nonmanifold, "watertight": boundary == 0 and nonmanifold == 0})
+                   "nonmanifold_edges": nonmanifold, "watertight": boundary == 0 and nonmanifold == 0,
+                   "closure": closure, "lod1": closure == "lod1"})
     return SnapResult(model_polygons(closed.mesh, soup), closed.mesh, state, report)
+
+
+def _closed_by_index(mesh: PolygonMesh) -> bool:
+    return bool(mesh.faces) and all(count == 2 for count in edge_use_counts(mesh).values())
 
 
 def _snap_again(polygons: list[PlanarPolygon], settings: SnapSettings, before: SnapState) -> tuple[Soup, SnapState]:

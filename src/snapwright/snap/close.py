@@ -16,7 +16,7 @@ from scipy.stats import norm
 
 import shapely
 
-from snapwright.geometry import connected_labels, convex_pieces, drop_cyclic_repeats
+from snapwright.geometry import connected_labels, convex_pieces, drop_cyclic_repeats, newell_normal
 from snapwright.io.mesh import PolygonMesh
 from snapwright.snap.extrude import close_down
 from snapwright.snap.search import Matches
@@ -30,6 +30,7 @@ class ClosedModel:
     ground_z: float | None
     walls_added: int = 0      # walls extruded down from open roof edges
     caps_added: int = 0       # flat open loops closed by a face of their own
+    seated: int = 0           # solids standing on a face (a chimney): the face opened under them
 
 
 def weld_soup(soup: Soup, matches: Matches) -> tuple[np.ndarray, list[list[list[int]]]]:
@@ -113,8 +114,8 @@ def close_mesh(soup: Soup, matches: Matches, open_ground: bool = False, ground_z
         else:
             height = float(vertices[:, 2].min())
     closed, walls, grounds = close_down(mesh, loops, float(height), ground_band)
-    closed, caps = cap_planar_loops(closed, ground_band / 10)
-    return ClosedModel(closed, grounds > 0, float(height), walls, caps)
+    closed, caps, seated = cap_planar_loops(closed, ground_band / 10)
+    return ClosedModel(closed, grounds > 0, float(height), walls, caps, seated)
 
 
 def _outline_of_one_face(mesh: PolygonMesh, loop: np.ndarray) -> bool:
@@ -128,15 +129,16 @@ def _outline_of_one_face(mesh: PolygonMesh, loop: np.ndarray) -> bool:
     return False
 
 
-def cap_planar_loops(mesh: PolygonMesh, flatness: float) -> tuple[PolygonMesh, int]:
-    """Close every open loop that is flat within ``flatness`` with a face of its own.
+def cap_planar_loops(mesh: PolygonMesh, flatness: float) -> tuple[PolygonMesh, int, int]:
+    """Close every open loop that is flat within ``flatness`` with a face of its own, or, where it
+    lies inside a polygon in its plane, by a hole in that polygon; the mesh, caps and holes cut.
 
     What is left open after snapping and closing the bottom is often a face phase 1 never found
     (the top of a chimney, a small cheek) whose neighbours all met around it: their edges then
     outline it exactly, and a flat outline is that face.
     """
     faces, groups, objects = list(mesh.faces), list(mesh.groups), list(mesh.objects)
-    caps = 0
+    caps = seated = 0
     for loop in boundary_loops(mesh):
         if len(loop) < 3 or len(set(loop.tolist())) < len(loop):
             continue
@@ -152,11 +154,60 @@ def cap_planar_loops(mesh: PolygonMesh, flatness: float) -> tuple[PolygonMesh, i
             continue
         if _outline_of_one_face(mesh, loop):
             continue
+        opened = _open_face_under(mesh.vertices, faces, objects, loop, normal, flatness)
+        if opened is not None:
+            # a solid standing on a face (a chimney on its roof): the face gets the loop as a hole
+            # instead of a cap that would double it inside the building
+            name, pieces = opened
+            keep = [k for k, o in enumerate(objects) if o != name]
+            faces = [faces[k] for k in keep] + pieces
+            groups = [groups[k] for k in keep] + [groups[objects.index(name)]] * len(pieces)
+            objects = [objects[k] for k in keep] + [name] * len(pieces)
+            seated += 1
+            continue
         faces.append(np.asarray(loop[::-1], dtype=np.int64))   # the neighbours use the loop one way
         groups.append("cap")
         objects.append(f"cap_{caps}")
         caps += 1
-    return PolygonMesh(mesh.vertices, faces, groups, objects), caps
+    return PolygonMesh(mesh.vertices, faces, groups, objects), caps, seated
+
+
+def _open_face_under(vertices: np.ndarray, faces: list[np.ndarray], objects: list[str], loop: np.ndarray,
+                     normal: np.ndarray, flatness: float) -> tuple[str, list[np.ndarray]] | None:
+    """The polygon (object) whose plane holds the flat open ``loop`` inside it, and its faces
+    rebuilt with the loop as one more hole; None when no polygon lies under the loop."""
+    centre = vertices[loop].mean(axis=0)
+    for name in dict.fromkeys(objects):
+        own = [f for f, o in zip(faces, objects) if o == name]
+        ring = vertices[own[0]]
+        own_normal = newell_normal(ring)       # oriented by the face's winding
+        if abs(own_normal @ normal) < 1 - 1e-4 or abs((vertices[loop] - ring.mean(axis=0)) @ own_normal).max() > flatness:
+            continue
+        rings = boundary_loops(PolygonMesh(vertices, own, ["x"] * len(own), ["x"] * len(own)))
+        u = np.cross(own_normal, [1.0, 0, 0] if abs(own_normal[0]) < 0.9 else [0, 1.0, 0])
+        u /= np.linalg.norm(u)
+        frame = np.column_stack([u, np.cross(own_normal, u)])
+
+        def flat(ids):
+            return (vertices[ids] - centre) @ frame
+
+        def area(ids):
+            xy = flat(ids)
+            return 0.5 * float(np.dot(xy[:, 0], np.roll(xy[:, 1], -1)) - np.dot(np.roll(xy[:, 0], -1), xy[:, 1]))
+
+        exterior = max(rings, key=lambda r: abs(area(r)), default=None)
+        if exterior is None or area(exterior) <= 0:     # the frame faces the polygon's side: CCW outside
+            continue
+        holes = [r for r in rings if r is not exterior]
+        region = shapely.Polygon(flat(exterior), [flat(h) for h in holes])
+        hole = np.asarray(loop[::-1], dtype=np.int64)    # the polygon uses the rim against its walls
+        if not region.is_valid or area(hole) >= 0 or not region.contains_properly(shapely.Polygon(flat(hole))):
+            continue
+        ids = np.concatenate([exterior, *holes, hole])
+        ends = np.cumsum([len(exterior), *map(len, holes), len(hole)]).tolist()
+        pieces = [ids[piece] for piece in convex_pieces(flat(ids), ends)]
+        return name, [p if area(p) > 0 else p[::-1] for p in pieces]
+    return None
 
 
 # Loops smaller than this share of the building's outline area (seen from above) are cracks

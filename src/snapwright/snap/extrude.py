@@ -61,7 +61,7 @@ def close_down(mesh: PolygonMesh, loops: list[np.ndarray], ground: float, band: 
             outline.append(below(first))
         outlines.append(drop_cyclic_repeats(outline))
     positions = np.concatenate(vertices)
-    grounds = _ground_faces(positions, [o for o in outlines if len(o) >= 3])
+    grounds = ground_faces(positions, [o for o in outlines if len(o) >= 3])
     faces = list(mesh.faces) + walls + grounds
     groups = list(mesh.groups) + ["wall"] * len(walls) + ["ground"] * len(grounds)
     objects = list(mesh.objects) + [f"wall_{k}" for k in range(len(walls))] + ["ground"] * len(grounds)
@@ -127,7 +127,7 @@ def _next_real(direction, length, i):
     return None
 
 
-def _ground_faces(positions: np.ndarray, outlines: list[list[int]]) -> list[np.ndarray]:
+def ground_faces(positions: np.ndarray, outlines: list[list[int]]) -> list[np.ndarray]:
     """Ground faces (seen from below counter-clockwise) bounded by the outlines, nested ones as holes.
 
     The outlines run the way the walls above use them, i.e. counter-clockwise from above for an

@@ -1,4 +1,5 @@
-"""The fallback model of a cloud too sparse for planes: an LoD1 block.
+"""The fallback model of a cloud too sparse for planes, and of an airborne model that neither
+snapping nor the 2.5D closure (snap.roofprisms) closes: an LoD1 block.
 
 CityGML's LoD1 is a building's footprint extruded to one roof height. Made from the points alone:
 the footprint is their concave hull seen from above, simplified to the smallest feature size; the
