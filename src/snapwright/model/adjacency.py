@@ -129,7 +129,7 @@ def snap_after_edit(change: Change, changed: set[int], settings: SnapSettings, m
         adjacency[kind] += [row for row in stored[kind] if not (row[0] in inside and row[3] in inside)]
     change.put("state", "adjacency", adjacency)
     # moving keeps the rings' vertices: the whole soup's topology is the model's
-    return _closed(whole, whole.decode(adjacency, set()))
+    return closes(whole, whole.decode(adjacency, set()))
 
 
 def coincident_matches(soup: Soup, tolerance: float) -> Matches:
@@ -183,10 +183,11 @@ def _polygon_pairs(view: ModelSoup, matches: Matches) -> np.ndarray:
 def closed(model: Model) -> bool:
     """Is the model watertight by its adjacency: every edge used twice once matched vertices are welded?"""
     view = ModelSoup.of(model)
-    return _closed(view, view.decode(model.state["adjacency"], set()))
+    return closes(view, view.decode(model.state["adjacency"], set()))
 
 
-def _closed(view: ModelSoup, matches: Matches) -> bool:
+def closes(view: ModelSoup, matches: Matches) -> bool:
+    """Would welding ``matches`` make the soup watertight (every edge used twice)?"""
     if not view.ids:
         return False
     welded, rings = weld_soup(view.soup, matches)

@@ -19,7 +19,7 @@ from snapwright.errors import SnapwrightError
 from snapwright.io.mesh import PolygonMesh
 from snapwright.io.pointcloud import PointCloud
 from snapwright.labels import LABELS
-from snapwright.model.adjacency import ModelSoup, closed, coincident_matches, snap_after_edit, snap_settings
+from snapwright.model.adjacency import ModelSoup, closed, closes, coincident_matches, snap_after_edit, snap_settings
 from snapwright.model import PlanarPolygon
 from snapwright.model.model import Change, Model, apply_diff
 from snapwright.model.ops import OPERATIONS, EditContext, EditError, check_polygons, new_plane, new_polygon
@@ -376,7 +376,11 @@ def _initial_model(segment_planes: list, polygons: list[PlanarPolygon], r_max: f
     # corners that already meet (a welded, closed model) keep meeting; the search adds what is near
     matches = coincident_matches(view.soup, COINCIDENT * r_max)
     if search:
-        matches = matches | search_and_prune(view.soup, r_max, fixed=matches)[0]
+        searched = matches | search_and_prune(view.soup, r_max, fixed=matches)[0]
+        # a welded model that its coincident corners close stays closed: the search may add a
+        # match onto a short edge nearby that would pull it open (city3d block_001)
+        if closes(view, searched) or not closes(view, matches):
+            matches = searched
     change.put("state", "adjacency", view.encode(matches))
     return model
 
@@ -416,10 +420,7 @@ def _write_reconstruction(store: Store, cloud: PointCloud, reconstruction, param
         if cloud.colors is not None:
             store.put_array("colors", cloud.colors)
     store.put_array("labels", reconstruction.segments.astype(np.int32))
-    # a closed reconstruction is welded: its coincident corners are all its adjacency, and a fresh
-    # search could only add matches onto short edges nearby that would pull it open
-    closed = bool(reconstruction.snapping and reconstruction.snapping.get("watertight"))
-    model = _initial_model(reconstruction.planes, model_polygons_of(reconstruction), r_max, search=not closed)
+    model = _initial_model(reconstruction.planes, model_polygons_of(reconstruction), r_max, search=True)
     counts = np.bincount(reconstruction.segments[reconstruction.segments >= 0], minlength=len(reconstruction.planes))
     for k in model.segments:
         model.segments[k]["points"] = int(counts[k])
