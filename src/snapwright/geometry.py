@@ -154,6 +154,11 @@ def edge_use_counts(mesh: PolygonMesh) -> dict[tuple[int, int], int]:
     return counts
 
 
+def closed_by_index(mesh: PolygonMesh) -> bool:
+    """Watertight by vertex index (no welding tolerance): faces, and every edge used by exactly two."""
+    return bool(mesh.faces) and all(count == 2 for count in edge_use_counts(mesh).values())
+
+
 def hole_free(region: shapely.Geometry) -> list[Polygon]:
     """Split a region into polygons without holes by cutting at every hole vertex's u coordinate."""
     result = []

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from snapwright.geometry import edge_use_counts
+from snapwright.geometry import closed_by_index
 from snapwright.io.mesh import PolygonMesh
 from snapwright.model.model import Change, Model
 from snapwright.model.ops import place_polygon
@@ -192,4 +192,4 @@ def closes(view: ModelSoup, matches: Matches) -> bool:
         return False
     welded, rings = weld_soup(view.soup, matches)
     mesh = PolygonMesh(welded, [np.array(r) for polygon in rings for r in polygon if len(r) >= 3])
-    return all(count == 2 for count in edge_use_counts(mesh).values())
+    return closed_by_index(mesh)

@@ -14,7 +14,7 @@ import numpy as np
 import shapely
 from shapely.geometry.polygon import orient
 
-from snapwright.geometry import connected_labels, edge_use_counts, newell_normal
+from snapwright.geometry import closed_by_index, connected_labels, edge_use_counts, newell_normal
 from snapwright.io.mesh import PolygonMesh
 from snapwright.model import PlanarPolygon, Plane
 from snapwright.snap.close import ClosedModel, close_mesh
@@ -82,7 +82,7 @@ def snap_polygons(polygons: list[PlanarPolygon], settings: SnapSettings, *, open
         prisms = close_airborne(soup, closed.mesh, ground, settings.r_max, points, noise)
         if prisms is not None:
             closed, closure = ClosedModel(prisms.mesh, True, prisms.ground_z, prisms.walls), "2.5d"
-        elif not _closed_by_index(closed.mesh):
+        elif not closed_by_index(closed.mesh):
             # the last resort: an airborne model is never left open, its LoD1 block stands in
             block = lod1_block(points if points is not None and len(points) >= 3 else soup.positions(),
                                settings.r_max, ground)
@@ -101,10 +101,6 @@ def snap_polygons(polygons: list[PlanarPolygon], settings: SnapSettings, *, open
                    "nonmanifold_edges": nonmanifold, "watertight": boundary == 0 and nonmanifold == 0,
                    "closure": closure, "lod1": closure == "lod1"})
     return SnapResult(model_polygons(closed.mesh, soup), closed.mesh, state, report)
-
-
-def _closed_by_index(mesh: PolygonMesh) -> bool:
-    return bool(mesh.faces) and all(count == 2 for count in edge_use_counts(mesh).values())
 
 
 def _snap_again(polygons: list[PlanarPolygon], settings: SnapSettings, before: SnapState) -> tuple[Soup, SnapState]:

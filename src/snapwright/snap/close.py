@@ -16,7 +16,8 @@ from scipy.stats import norm
 
 import shapely
 
-from snapwright.geometry import connected_labels, convex_pieces, drop_cyclic_repeats, newell_normal
+from snapwright.geometry import (connected_labels, convex_pieces, drop_cyclic_repeats, newell_normal, plane_frame,
+                                 signed_area)
 from snapwright.io.mesh import PolygonMesh
 from snapwright.snap.extrude import close_down
 from snapwright.snap.search import Matches
@@ -147,9 +148,7 @@ def cap_planar_loops(mesh: PolygonMesh, flatness: float) -> tuple[PolygonMesh, i
         normal = np.linalg.svd(ring - centre)[2][-1]
         if np.abs((ring - centre) @ normal).max() > flatness:
             continue
-        u = np.cross(normal, [1.0, 0, 0] if abs(normal[0]) < 0.9 else [0, 1.0, 0])
-        u /= np.linalg.norm(u)
-        flat = np.column_stack([(ring - centre) @ u, (ring - centre) @ np.cross(normal, u)])
+        flat = (ring - centre) @ np.column_stack(plane_frame(normal))
         if not shapely.Polygon(flat).is_valid or shapely.Polygon(flat).area <= 0:
             continue
         if _outline_of_one_face(mesh, loop):
@@ -184,19 +183,16 @@ def _open_face_under(vertices: np.ndarray, faces: list[np.ndarray], objects: lis
         if abs(own_normal @ normal) < 1 - 1e-4 or abs((vertices[loop] - ring.mean(axis=0)) @ own_normal).max() > flatness:
             continue
         rings = boundary_loops(PolygonMesh(vertices, own, ["x"] * len(own), ["x"] * len(own)))
-        u = np.cross(own_normal, [1.0, 0, 0] if abs(own_normal[0]) < 0.9 else [0, 1.0, 0])
-        u /= np.linalg.norm(u)
-        frame = np.column_stack([u, np.cross(own_normal, u)])
+        frame = np.column_stack(plane_frame(own_normal))     # counter-clockwise seen from its side
 
         def flat(ids):
             return (vertices[ids] - centre) @ frame
 
         def area(ids):
-            xy = flat(ids)
-            return 0.5 * float(np.dot(xy[:, 0], np.roll(xy[:, 1], -1)) - np.dot(np.roll(xy[:, 0], -1), xy[:, 1]))
+            return signed_area(flat(ids))
 
         exterior = max(rings, key=lambda r: abs(area(r)), default=None)
-        if exterior is None or area(exterior) <= 0:     # the frame faces the polygon's side: CCW outside
+        if exterior is None or area(exterior) <= 0:
             continue
         holes = [r for r in rings if r is not exterior]
         region = shapely.Polygon(flat(exterior), [flat(h) for h in holes])

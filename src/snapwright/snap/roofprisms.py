@@ -28,7 +28,7 @@ import shapely
 from scipy.spatial import cKDTree
 
 from snapwright.errors import SnapwrightError
-from snapwright.geometry import (connected_labels, convex_pieces, drop_cyclic_repeats, edge_use_counts,
+from snapwright.geometry import (closed_by_index, connected_labels, convex_pieces, drop_cyclic_repeats,
                                  newell_normal, signed_area)
 from snapwright.io.mesh import PolygonMesh
 from snapwright.model import PlanarPolygon
@@ -600,16 +600,14 @@ def close_airborne(soup, mesh: PolygonMesh, ground: float, tolerance: float, poi
     if points is not None and len(points) > 1:
         # r_max grows with the cloud's diagonal: over a block of buildings it would join them all
         tolerance = min(tolerance, GAP_SPACINGS * mean_spacing(points))
-    closed = bool(mesh.faces) and all(count == 2 for count in edge_use_counts(mesh).values())
-    if closed and not (stacked_roofs(mesh) or bent or below or cracked_ground(mesh, tolerance)):
+    if closed_by_index(mesh) and not (stacked_roofs(mesh) or bent or below or cracked_ground(mesh, tolerance)):
         return None
     labels = [label or f"segment_{segment}" for label, segment in zip(soup.labels, soup.segments)]
     try:
         prisms = roof_prisms(soup.to_polygons(), ground, tolerance, points, noise, labels)
     except SnapwrightError:
         return None
-    closed = bool(prisms.mesh.faces) and all(count == 2 for count in edge_use_counts(prisms.mesh).values())
-    return prisms if closed else None
+    return prisms if closed_by_index(prisms.mesh) else None
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> float:
