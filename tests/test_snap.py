@@ -92,6 +92,60 @@ def test_figure_5_8_a_chain_over_two_thin_polygons_is_verified_geometrically():
     assert pairs(kept.vv) == pairs(np.array(chain))
 
 
+def chimney() -> list[PlanarPolygon]:
+    """The four sides of the dormer house's chimney (0.6 m wide) as phase 1 gives them (seed 0,
+    moved to the origin): a few cm apart, and the +x side lost its top back corner (its outline
+    runs from 2.6 m up, 0.15 m behind the back side, straight to the top front corner)."""
+    return [polygon((0.53, 0, 3.53), (-0.06, 0.01, 3.52), (0.02, 0.02, 0.3), (0.62, 0, 0.57), segment=0),  # -y
+            polygon((0.01, 0.61, 0), (-0.05, 0.61, 3.46), (0.6, 0.6, 3.47), (0.57, 0.6, 0), segment=1),    # +y
+            polygon((0, 0.59, 0.04), (0.01, 0, 0.38), (0, 0.01, 3.27), (-0.01, 0.53, 3.49), segment=2),   # -x
+            polygon((0.59, 0.56, 0.05), (0.59, 0.75, 2.57), (0.61, 0.03, 3.57), (0.6, -0.01, 0.4), segment=3)]  # +x
+
+
+def test_an_induced_match_between_the_two_sides_of_a_thin_part_is_pruned():
+    # the +x side's top front corner r is the closest vertex of the front's top right corner f
+    # and of the back's b: the chain f - r - b would pull front and back, which face opposite
+    # ways 0.6 m apart, together at the top (thesis 5.5.1's induced matches, Figure 5.8)
+    soup = Soup.from_polygons(chimney())
+    f, b = vertex(soup, 0, (0.53, 0, 3.53)), vertex(soup, 1, (0.6, 0.6, 3.47))
+    r = vertex(soup, 3, (0.61, 0.03, 3.57))
+    kept, report = global_prune(soup, Matches(vv=np.array([[f, r], [r, b]])), soup.positions())
+    assert pairs(kept.vv) == {frozenset((f, r))} and report["global induced"] == 1
+
+
+def test_small_polygons_of_a_thin_part_keep_their_planes_when_an_outline_lost_a_corner():
+    # r_max = 0.04 D of the dormer house is longer than the chimney is wide; before, snapping
+    # pulled its back side 17 degrees off its plane
+    soup = Soup.from_polygons(chimney())
+    fitted = soup.normals().copy()
+    state = snap(soup, SnapSettings(r_max=0.73, length_unit=0.61))
+    turned = np.degrees(np.arccos(np.clip(np.einsum("ij,ij->i", soup.normals(), fitted), -1, 1)))
+    assert turned.max() < 1.0, turned
+    # the corners that are there still meet: front and back each to the -x side at the top
+    positions = soup.positions()
+    for side, corner in ((0, (-0.06, 0.01, 3.52)), (1, (-0.05, 0.61, 3.46))):
+        partner = vertex(soup, 2, positions[vertex(soup, side, corner)])
+        assert np.linalg.norm(positions[partner] - positions[vertex(soup, side, corner)]) < 1e-3
+    assert state.report["pruned"]["global induced"] >= 1
+
+
+def test_a_vertex_face_match_that_would_tilt_a_parallel_polygon_is_pruned():
+    # a balcony: the slab's bottom B (a triangle, as phase 1 gave it: its front left corner lies
+    # far from B's other edges, so r(p) = r_max) meets the slab's front P at that corner and
+    # reaches the facade F within r_max; F and P are parallel 1.1 m apart, so pulling P's corner
+    # onto F would tilt one of them
+    facade = polygon((0, 0, 0), (6, 0, 0), (6, 0, 6), (0, 0, 6), segment=0)              # -y
+    front = polygon((0.6, -1.1, 2.9), (3.5, -1.1, 2.9), (3.5, -1.1, 4.1), (0.6, -1.1, 4.1), segment=1)
+    bottom = polygon((3.8, 0.2, 2.88), (0.62, -1.08, 2.88), (3.4, -1.2, 2.88), segment=2)  # -z
+    soup = Soup.from_polygons([facade, front, bottom])
+    corner, p = vertex(soup, 2, (0.62, -1.08, 2.88)), vertex(soup, 1, (0.6, -1.1, 2.9))
+    back = vertex(soup, 2, (3.8, 0.2, 2.88))
+    matches = Matches(vv=np.array([[p, corner]]), vf=np.array([[corner, 0], [back, 0]]))
+    kept, report = global_prune(soup, matches, soup.positions())
+    assert pairs(kept.vv) == {frozenset((p, corner))}
+    assert kept.vf.tolist() == [[back, 0]] and report["global vertex-face"] == 1
+
+
 def test_local_pruning_keeps_one_partner_per_polygon():
     soup = Soup.from_polygons([
         polygon((0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0), segment=0),
@@ -272,13 +326,32 @@ def test_a_flat_open_loop_gets_a_cap_and_a_lone_polygon_does_not():
     # a box without its top: the flat open loop is capped, closing it
     v = np.array([(x, y, z) for z in (0, 1) for y in (0, 1) for x in (0, 1)], dtype=np.float64)
     sides = [[0, 1, 5, 4], [1, 3, 7, 5], [3, 2, 6, 7], [2, 0, 4, 6], [0, 2, 3, 1]]
-    capped, count, _ = cap_planar_loops(PolygonMesh(v, sides), 1e-6)
+    capped, count, _, _ = cap_planar_loops(PolygonMesh(v, sides), 1e-6)
     assert count == 1 and set(edge_use_counts(capped).values()) == {2}
     assert np.allclose(capped.vertices[capped.faces[-1]][:, 2], 1.0)
     assert newell_normal(capped.vertices[capped.faces[-1]])[2] > 0.99      # facing out, up
     # a single square is not closed by doubling it
-    alone, count, _ = cap_planar_loops(PolygonMesh(v[:4], [[0, 1, 3, 2]]), 1e-6)
+    alone, count, _, _ = cap_planar_loops(PolygonMesh(v[:4], [[0, 1, 3, 2]]), 1e-6)
     assert count == 0 and len(alone.faces) == 1
+
+
+def test_a_corner_phase_1_cut_off_a_side_is_given_back_and_the_rest_capped():
+    from snapwright.io import PolygonMesh
+    from snapwright.snap.close import cap_planar_loops
+    # a 1 x 1 x 2 chimney without its top, snapped; its +x side lost the corner at (1, 1, 2):
+    # its outline runs from (1, 1, 1.5) on the +y side's edge to (1, 0, 2), so the open loop at
+    # the top is flat but for (1, 1, 1.5)
+    v = np.array([(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0), (0, 0, 2), (1, 0, 2), (1, 1, 2), (0, 1, 2),
+                  (1, 1, 1.5)], dtype=np.float64)
+    faces = [[0, 1, 5, 4], [2, 3, 7, 6, 8], [3, 0, 4, 7], [1, 2, 8, 5], [0, 3, 2, 1]]
+    names = ["polygon_0", "polygon_1", "polygon_2", "polygon_3", "ground"]
+    closed, caps, seated, corners = cap_planar_loops(PolygonMesh(v, faces, objects=names), 1e-6)
+    assert (caps, seated, corners) == (1, 0, 1)
+    assert set(edge_use_counts(closed).values()) == {2}
+    side = [closed.vertices[f] for f, o in zip(closed.faces, closed.objects) if o == "polygon_3"]
+    assert len(side) == 2 and all(np.allclose(ring[:, 0], 1.0) for ring in side)   # in the side's plane
+    assert newell_normal(side[1])[0] > 0.99                                         # facing out like it
+    assert np.allclose(closed.vertices[closed.faces[-1]][:, 2], 2.0)                # the top: a flat cap
 
 
 def test_a_chimney_standing_on_a_roof_opens_the_roof_instead_of_a_cap_inside_the_house():
@@ -294,7 +367,7 @@ def test_a_chimney_standing_on_a_roof_opens_the_roof_instead_of_a_cap_inside_the
     tilt = Rotation.from_euler("x", 30, degrees=True)
     vertices = tilt.apply(np.vstack([house, chimney]))
     mesh = PolygonMesh(vertices, box + walls_and_top, objects=[f"polygon_{k}" for k in range(11)])
-    closed, caps, seated = cap_planar_loops(mesh, 1e-6)
+    closed, caps, seated, _ = cap_planar_loops(mesh, 1e-6)
     assert (caps, seated) == (0, 1)
     assert set(edge_use_counts(closed).values()) == {2}          # one closed solid by vertex index
     roof = [f for f, o in zip(closed.faces, closed.objects) if o == "polygon_1"]

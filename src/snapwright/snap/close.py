@@ -32,6 +32,7 @@ class ClosedModel:
     walls_added: int = 0      # walls extruded down from open roof edges
     caps_added: int = 0       # flat open loops closed by a face of their own
     seated: int = 0           # solids standing on a face (a chimney): the face opened under them
+    corners_filled: int = 0   # corners phase 1 cut off a polygon, given back from an open loop
 
 
 def weld_soup(soup: Soup, matches: Matches) -> tuple[np.ndarray, list[list[list[int]]]]:
@@ -115,8 +116,8 @@ def close_mesh(soup: Soup, matches: Matches, open_ground: bool = False, ground_z
         else:
             height = float(vertices[:, 2].min())
     closed, walls, grounds = close_down(mesh, loops, float(height), ground_band)
-    closed, caps, seated = cap_planar_loops(closed, ground_band / 10)
-    return ClosedModel(closed, grounds > 0, float(height), walls, caps, seated)
+    closed, caps, seated, corners = cap_planar_loops(closed, ground_band / 10)
+    return ClosedModel(closed, grounds > 0, float(height), walls, caps, seated, corners)
 
 
 def _outline_of_one_face(mesh: PolygonMesh, loop: np.ndarray) -> bool:
@@ -130,30 +131,46 @@ def _outline_of_one_face(mesh: PolygonMesh, loop: np.ndarray) -> bool:
     return False
 
 
-def cap_planar_loops(mesh: PolygonMesh, flatness: float) -> tuple[PolygonMesh, int, int]:
+def cap_planar_loops(mesh: PolygonMesh, flatness: float) -> tuple[PolygonMesh, int, int, int]:
     """Close every open loop that is flat within ``flatness`` with a face of its own, or, where it
-    lies inside a polygon in its plane, by a hole in that polygon; the mesh, caps and holes cut.
+    lies inside a polygon in its plane, by a hole in that polygon; the mesh, caps, holes cut and
+    corners filled.
 
     What is left open after snapping and closing the bottom is often a face phase 1 never found
     (the top of a chimney, a small cheek) whose neighbours all met around it: their edges then
-    outline it exactly, and a flat outline is that face.
+    outline it exactly, and a flat outline is that face. A loop that is flat but for one vertex
+    whose corner triangle lies in the plane of the polygon on its edge is that face and a corner
+    phase 1 cut off that polygon (a feature about d_max wide): the polygon gets the corner back.
     """
     faces, groups, objects = list(mesh.faces), list(mesh.groups), list(mesh.objects)
-    caps = seated = 0
+    caps = seated = corners = 0
     for loop in boundary_loops(mesh):
         if len(loop) < 3 or len(set(loop.tolist())) < len(loop):
             continue
+        corner = None
+        if _flatness(mesh.vertices[loop]) > flatness:
+            cut = _cut_corner(mesh.vertices, faces, objects, loop, flatness)
+            if cut is None:
+                continue
+            k, owner = cut
+            # the triangle uses the loop's edges the other way round, and the rest's new edge
+            corner = (loop[[k + 1 - len(loop), k, k - 1]], owner)
+            loop = np.delete(loop, k)
         ring = mesh.vertices[loop]
         centre = ring.mean(axis=0)
         normal = np.linalg.svd(ring - centre)[2][-1]
-        if np.abs((ring - centre) @ normal).max() > flatness:
-            continue
         flat = (ring - centre) @ np.column_stack(plane_frame(normal))
         if not shapely.Polygon(flat).is_valid or shapely.Polygon(flat).area <= 0:
             continue
         if _outline_of_one_face(mesh, loop):
             continue
         opened = _open_face_under(mesh.vertices, faces, objects, loop, normal, flatness)
+        if corner is not None:
+            triangle, owner = corner
+            faces.append(triangle)
+            groups.append(groups[owner])
+            objects.append(objects[owner])
+            corners += 1
         if opened is not None:
             # a solid standing on a face (a chimney on its roof): the face gets the loop as a hole
             # instead of a cap that would double it inside the building
@@ -168,7 +185,45 @@ def cap_planar_loops(mesh: PolygonMesh, flatness: float) -> tuple[PolygonMesh, i
         groups.append("cap")
         objects.append(f"cap_{caps}")
         caps += 1
-    return PolygonMesh(mesh.vertices, faces, groups, objects), caps, seated
+    return PolygonMesh(mesh.vertices, faces, groups, objects), caps, seated, corners
+
+
+def _flatness(ring: np.ndarray) -> float:
+    """The largest distance of the points from their least-squares plane."""
+    centred = ring - ring.mean(axis=0)
+    return float(np.abs(centred @ np.linalg.svd(centred)[2][-1]).max())
+
+
+def _cut_corner(vertices: np.ndarray, faces: list[np.ndarray], objects: list[str], loop: np.ndarray,
+                flatness: float) -> tuple[int, int] | None:
+    """(k, face) where the open ``loop`` without its vertex k is flat within ``flatness`` and the
+    triangle at k lies in the plane of ``face``, which borders the loop at k, outside it: the
+    corner phase 1 cut off that face's polygon. None when no vertex does."""
+    if len(loop) < 4:
+        return None
+    edge_face = {}
+    for index, face in enumerate(faces):
+        for a, b in zip(face.tolist(), np.roll(face, -1).tolist()):
+            edge_face[(a, b)] = index
+    rest = [_flatness(vertices[np.delete(loop, k)]) for k in range(len(loop))]
+    for k in np.argsort(rest):
+        if rest[k] > flatness:
+            break
+        before, at, after = int(loop[k - 1]), int(loop[k]), int(loop[(k + 1) % len(loop)])
+        triangle = vertices[[before, at, after]]
+        for owner in {edge_face.get((before, at)), edge_face.get((at, after))} - {None}:
+            ring = vertices[faces[owner]]
+            normal = newell_normal(ring)
+            if np.abs((triangle - ring.mean(axis=0)) @ normal).max() > flatness:
+                continue
+            frame = np.column_stack(plane_frame(normal))
+            corner = shapely.Polygon(triangle @ frame)
+            # the polygon's own faces: the corner must add to the polygon, not overlap it
+            own = shapely.union_all([shapely.Polygon(vertices[f] @ frame)
+                                     for f, o in zip(faces, objects) if o == objects[owner]])
+            if corner.area > 0 and corner.intersection(own).area < 0.01 * corner.area:
+                return int(k), owner
+    return None
 
 
 def _open_face_under(vertices: np.ndarray, faces: list[np.ndarray], objects: list[str], loop: np.ndarray,

@@ -9,6 +9,14 @@ without a direct match are checked geometrically by projecting them onto the int
 their planes: a polygon that flips over or self-intersects there rejects the match (Figure 5.8).
 Both global tests visit the longest matches first, the likeliest to be false, and drop them at once
 so that shorter ones are judged on the graph without them.
+
+Beyond the thesis: (3) vertices of parallel planes that a chain of vertex-vertex matches joins
+(they will coincide) meet only by tilting a polygon, so such an induced match is rejected where the
+planes stand further apart than the vertex's adaptive radius r(p) (the thesis' test has no
+intersection line to project onto there); (4) a vertex-face match, which the thesis leaves out of
+G, pulls the vertices chained to its vertex onto the face's plane: it is rejected where one of them
+lies on such a parallel plane. A chain through an edge only puts a vertex somewhere on that edge,
+so it says nothing about where on a parallel plane its ends land.
 """
 
 from __future__ import annotations
@@ -18,7 +26,7 @@ from collections import deque
 import numpy as np
 
 from snapwright.geometry import signed_area
-from snapwright.snap.search import Matches, edge_edge_matches, intersection_lines
+from snapwright.snap.search import Matches, boundary_distances, edge_edge_matches, intersection_lines
 from snapwright.snap.soup import Soup
 
 COLLAPSE = 0.1   # an induced match shrinking an edge below this fraction of its length collapses it
@@ -94,13 +102,16 @@ class MatchGraph:
     def polygon(self, node: int) -> int:
         return int(self.soup.polygon[node if node < self.vertex_count else node - self.vertex_count])
 
-    def reachable(self, start: int, barred: int) -> set[int]:
-        """Nodes reachable from ``start`` over matches without passing ``barred`` (start excluded)."""
+    def reachable(self, start: int, barred: int, vertices_only: bool = False) -> set[int]:
+        """Nodes reachable from ``start`` over matches without passing ``barred`` (start excluded);
+        with ``vertices_only``, over vertex-vertex matches only: the vertices that will coincide."""
         seen = {start, barred}
         queue = deque([start])
         while queue:
             node = queue.popleft()
             for other in self.adjacent.get(node, ()):
+                if vertices_only and other >= self.vertex_count:
+                    continue
                 if other not in seen:
                     seen.add(other)
                     queue.append(other)
@@ -121,11 +132,12 @@ class MatchGraph:
 
 
 def global_prune(soup: Soup, matches: Matches, positions: np.ndarray,
-                 only: np.ndarray | None = None) -> tuple[Matches, dict[str, int]]:
-    """Drop vertex-vertex and vertex-edge matches that would collapse or fold a polygon.
+                 only: np.ndarray | None = None, reach: np.ndarray | None = None) -> tuple[Matches, dict[str, int]]:
+    """Drop vertex-vertex, vertex-edge and vertex-face matches that would collapse, fold or tilt a polygon.
 
     ``only`` (V,) bool judges just the matches with an element there (a local re-snap); the
-    others still take part in every chain.
+    others still take part in every chain. ``reach`` (V,) is the adaptive radius r(p) of every
+    vertex (default: half its distance to its polygon's boundary).
     """
     ee = edge_edge_matches(soup, matches.vv, matches.ve)
     graph = MatchGraph(soup, Matches(matches.vv, matches.ve, matches.vf, ee))
@@ -148,7 +160,7 @@ def global_prune(soup: Soup, matches: Matches, positions: np.ndarray,
     cycles = len(dropped)
 
     direct = {frozenset(c) for c in candidates} | {frozenset(map(int, pair)) for pair in ee + v}
-    checker = _DegeneracyCheck(soup, positions)
+    checker = _DegeneracyCheck(soup, positions, boundary_distances(soup) / 2 if reach is None else reach)
     for index in order:
         a, b = candidates[index]
         if (a, b) in dropped:
@@ -158,11 +170,16 @@ def global_prune(soup: Soup, matches: Matches, positions: np.ndarray,
             dropped.add((a, b))
     induced = len(dropped) - cycles
 
+    keep_vf = np.ones(len(matches.vf), dtype=bool)
+    for index, (vertex, face) in enumerate(matches.vf.tolist()):
+        if only is None or only[vertex]:
+            keep_vf[index] = not _face_match_degenerates(graph, checker, vertex, face)
+
     keep_vv = np.array([(int(a), int(b)) not in dropped for a, b in matches.vv], dtype=bool)
     keep_ve = np.array([(int(p), v + int(e)) not in dropped for p, e in matches.ve], dtype=bool)
     vv, ve = matches.vv[keep_vv], matches.ve[keep_ve]
-    return (Matches(vv, ve, matches.vf, edge_edge_matches(soup, vv, ve)),
-            {"global cycle": cycles, "global induced": induced})
+    return (Matches(vv, ve, matches.vf[keep_vf], edge_edge_matches(soup, vv, ve)),
+            {"global cycle": cycles, "global induced": induced, "global vertex-face": int(np.sum(~keep_vf))})
 
 
 def _closes_constraint_cycle(graph: MatchGraph, a: int, b: int) -> bool:
@@ -183,11 +200,15 @@ def _closes_constraint_cycle(graph: MatchGraph, a: int, b: int) -> bool:
 
 
 def _induces_degeneracy(graph: MatchGraph, checker: "_DegeneracyCheck", direct: set, a: int, b: int) -> bool:
-    """Do elements that match (a, b) joins indirectly fold a polygon when pulled together?"""
+    """Do elements that match (a, b) joins indirectly fold a polygon when pulled together, or
+    tilt one where vertex-vertex matches alone join them (those vertices will coincide)?"""
     graph.remove(a, b)
     try:
         side_a = graph.reachable(a, b) | {a}
         side_b = graph.reachable(b, a) | {b}
+        vertices = a < graph.vertex_count and b < graph.vertex_count
+        together_a = graph.reachable(a, b, vertices_only=True) | {a} if vertices else set()
+        together_b = graph.reachable(b, a, vertices_only=True) | {b} if vertices else set()
     finally:
         graph.add(a, b)
     for x in side_a:
@@ -199,15 +220,31 @@ def _induces_degeneracy(graph: MatchGraph, checker: "_DegeneracyCheck", direct: 
                 continue   # same-polygon chains are the cycle test's and local pruning's business
             if checker.degenerates(x, px, py) or checker.degenerates(y, py, px):
                 return True
+            if x in together_a and y in together_b and (checker.tilts(x, px, py) or checker.tilts(y, py, px)):
+                return True
+    return False
+
+
+def _face_match_degenerates(graph: MatchGraph, checker: "_DegeneracyCheck", vertex: int, face: int) -> bool:
+    """Does vertex-face match (vertex, face) tilt a polygon parallel to the face whose vertex will
+    coincide with ``vertex`` on the face's plane? (A vertex-edge match puts a vertex somewhere
+    on an edge, so only vertex-vertex chains say what lands on the plane. Non-parallel polygons
+    are not checked: a vertex-face match moves the chain by less than r(p), and on welded models
+    of real data such moves shorten edges of a few cm without folding anything.)"""
+    for node in graph.reachable(vertex, vertex, vertices_only=True):
+        polygon = graph.polygon(node)
+        if polygon != face and checker.tilts(node, polygon, face):
+            return True
     return False
 
 
 class _DegeneracyCheck:
     """Would moving an element of one polygon onto its plane's line with another polygon fold it?"""
 
-    def __init__(self, soup: Soup, positions: np.ndarray) -> None:
+    def __init__(self, soup: Soup, positions: np.ndarray, reach: np.ndarray) -> None:
         self.soup = soup
         self.positions = positions
+        self.reach = reach
         self.cache: dict[tuple[int, int], bool] = {}
 
     def degenerates(self, node: int, polygon: int, other: int) -> bool:
@@ -216,13 +253,29 @@ class _DegeneracyCheck:
             self.cache[key] = self._degenerates(node, polygon, other)
         return self.cache[key]
 
+    def tilts(self, node: int, polygon: int, other: int) -> bool:
+        """Can the element meet the other polygon's plane only by tilting one of them? So it is
+        for parallel planes further apart than the element may move (its r(p)): the two sides
+        of a chimney, a balcony's front and the facade behind it. Nearer ones merge (coplanar
+        neighbours) or already touch (a welded model)."""
+        soup = self.soup
+        if not intersection_lines(soup, np.array([polygon]), np.array([other]))[2][0]:
+            return False
+        moved = self._vertices(node)
+        gap = np.abs(self.positions[moved] @ soup.normals()[other] - soup.offsets()[other])
+        return bool(np.any(gap > self.reach[moved]))
+
+    def _vertices(self, node: int) -> list[int]:
+        """The vertex, or the two ends of the edge, that a node of the graph stands for."""
+        v = self.soup.vertex_count
+        return [node] if node < v else [node - v, int(self.soup.succ[node - v])]
+
     def _degenerates(self, node: int, polygon: int, other: int) -> bool:
         soup = self.soup
         point, direction, parallel = intersection_lines(soup, np.array([polygon]), np.array([other]))
         if parallel[0]:
-            return False   # coplanar neighbours merge; nothing folds
-        v = soup.vertex_count
-        moved = [node] if node < v else [node - v, int(soup.succ[node - v])]
+            return False   # coplanar neighbours merge; parallel ones are for tilts()
+        moved = self._vertices(node)
         origin = soup.to_frame(polygon, point)[0]
         along = soup.to_frame(polygon, point + direction)[0] - origin
         along /= max(np.linalg.norm(along), 1e-300)

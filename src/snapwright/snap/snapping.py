@@ -98,7 +98,7 @@ def search_and_prune(soup: Soup, r_max: float, active: np.ndarray | None = None,
     With ``active`` (V,) bool only matches there are searched and pruned; ``fixed`` are kept.
     """
     clock = time.perf_counter()
-    found, _ = find_matches(soup, r_max, active)
+    found, radii = find_matches(soup, r_max, active)
     if fixed is not None:
         found = found | fixed
     seconds = {"search": time.perf_counter() - clock}
@@ -106,13 +106,13 @@ def search_and_prune(soup: Soup, r_max: float, active: np.ndarray | None = None,
     positions = soup.positions()
     if active is None:
         matches, local = local_prune(soup, found, positions)
-        matches, global_ = global_prune(soup, matches, positions)
+        matches, global_ = global_prune(soup, matches, positions, reach=radii.r)
     else:
         # only matches within the polygons around the edit can change: prune those
         near = np.isin(soup.polygon, soup.polygon[active])
         judged, rest = found.touching(soup, near), found.apart_from(soup, near)
         judged, local = local_prune(soup, judged, positions)
-        judged, global_ = global_prune(soup, judged, positions, active)
+        judged, global_ = global_prune(soup, judged, positions, active, radii.r)
         matches = judged | rest
     seconds["pruning"] = time.perf_counter() - clock
     return matches, {**local, **global_}, seconds
