@@ -2,7 +2,8 @@
 
 1. LSD (``detect_segments``) on a 4000 x 3000 photo, full size and at scale 0.5.
 2. Edge snapping of a four-corner sketch (corners off by up to 10 px) against all segments of the
-   photo (``snap_sketch`` with prepared segments, as the editor keeps them per shot).
+   photo (``snap_sketch`` with prepared segments, as the editor keeps them per shot), on the
+   segments alone and with the photo (lines refined onto its intensity steps, as the editor does).
 3. Scoring 200 planar segments (``score_segments``, h = m r / n with splats) for a sketch on a
    12-megapixel shot: a 40 m x 12 m facade in 20 x 10 patches, each its own segment of 500 points
    (100,000 points), seen whole from 30 m; sketches covering a window, half the facade and all of it.
@@ -66,13 +67,17 @@ def lsd_rows(name: str, image: np.ndarray) -> np.ndarray:
     return segments
 
 
-def snap_row(name: str, sketch: np.ndarray, segments: np.ndarray, truth: np.ndarray | None, repeat: int) -> None:
+def snap_row(name: str, sketch: np.ndarray, segments: np.ndarray, truth: np.ndarray | None, repeat: int,
+             photo: np.ndarray) -> None:
+    """Snapping on the segments alone (the code path as before the photo refinement) and with the
+    photo (the editor's case), one after the other."""
     prepared = prepare_segments(segments)
-    median, p95, cpu = timed(lambda: snap_sketch(sketch, prepared, SIZE), repeat)
-    result = snap_sketch(sketch, prepared, SIZE)
-    error = "" if truth is None else f", worst corner {np.hypot(*(result.corners - truth).T).max():.2f} px"
-    print(f"| snapping, {name} ({len(segments)} segments) | {int(result.snapped.sum())}/4 edges snapped{error} | "
-          f"{median:.2f} ms | {p95:.2f} ms | {cpu:.2f} ms |")
+    for label, image in (("", None), (", with the photo", photo)):
+        median, p95, cpu = timed(lambda: snap_sketch(sketch, prepared, SIZE, image=image), repeat)
+        result = snap_sketch(sketch, prepared, SIZE, image=image)
+        error = "" if truth is None else f", worst corner {np.hypot(*(result.corners - truth).T).max():.2f} px"
+        print(f"| snapping{label}, {name} ({len(segments)} segments) | {int(result.snapped.sum())}/4 edges snapped"
+              f"{error} | {median:.2f} ms | {p95:.2f} ms | {cpu:.2f} ms |")
 
 
 def facade_cloud(seed: int = 0):
@@ -102,7 +107,7 @@ def main() -> None:
     synthetic = render(shot)
     segments = lsd_rows("synthetic wall 4000 x 3000", synthetic)
     truth, _ = shot.project(window_corners(0))
-    snap_row("synthetic wall", perturbed(truth, 10.0, 1), segments, truth, args.repeat)
+    snap_row("synthetic wall", perturbed(truth, 10.0, 1), segments, truth, args.repeat, synthetic)
     if SCEAUX.is_dir():
         photo = cv2.imread(str(sorted(SCEAUX.glob("*.JPG"))[0]))
         big = cv2.resize(photo, SIZE, interpolation=cv2.INTER_CUBIC)
@@ -116,7 +121,7 @@ def main() -> None:
         x0, x1 = sorted((top[0], top[2]))
         y = 0.5 * (top[1] + top[3])
         sketch = np.array([[x0, y + 300.0], [x1, y + 300.0], [x1, y], [x0, y]])
-        snap_row("Sceaux upscaled", perturbed(sketch, 10.0, 2), real, None, args.repeat)
+        snap_row("Sceaux upscaled", perturbed(sketch, 10.0, 2), real, None, args.repeat, big)
 
     # suggestions in a 12-megapixel neighbour
     sketch = snap_sketch(perturbed(truth, 10.0, 1), prepare_segments(segments), SIZE).corners

@@ -15,6 +15,7 @@ the crop by eye. Snapping then moves the corners onto LSD segments of the crop.
 from __future__ import annotations
 
 import numpy as np
+import pytest
 import shapely
 
 from shared_data import shared_data
@@ -24,7 +25,7 @@ from snapwright.photo.network import Network, Shot
 from snapwright.photo.single_shot import lift_to_plane, score_segments
 from snapwright.photo.sketch import snap_sketch
 from snapwright.photo.triangulate import fit_plane, reprojection_residuals, triangulate_points
-from snapwright.photo.undistort import undistort_shot
+from snapwright.photo.undistort import undistort_image, undistort_shot
 
 
 def network(name: str) -> Network:
@@ -37,13 +38,17 @@ def shot_named(net: Network, name: str) -> Shot:
     return next(shot for shot in net.shots.values() if shot.name == name)
 
 
-def snap_on_crop(shot: Shot, sketch: np.ndarray, pad: int = 40, tolerance: float | None = None):
+def snap_on_crop(shot: Shot, sketch: np.ndarray, pad: int = 40, tolerance: float | None = None,
+                 photo: bool = False):
     """The sketch snapped to the LSD segments of a crop around it (undistorted pinhole pixels);
-    ``tolerance`` the snapping distance in pixels (default: snap_sketch's, 1.5% of the diagonal)."""
+    ``tolerance`` the snapping distance in pixels (default: snap_sketch's, 1.5% of the diagonal);
+    ``photo``: with the undistorted photo, so that edges refine onto its intensity steps."""
     low = np.floor(sketch.min(axis=0) - pad).astype(int)
     high = np.ceil(sketch.max(axis=0) + pad).astype(int)
     segments = shot_segments(shot, crop=(*low, *high))
-    return snap_sketch(sketch, segments, (shot.camera.width, shot.camera.height), distance_tolerance=tolerance)
+    image = undistort_image(shot)[0] if photo else None
+    return snap_sketch(sketch, segments, (shot.camera.width, shot.camera.height), distance_tolerance=tolerance,
+                       image=image)
 
 
 def wall_plane(net: Network, shot: Shot, polygon: np.ndarray, grow: float) -> tuple[np.ndarray, np.ndarray]:
@@ -65,10 +70,11 @@ SCEAUX_FRAME = np.array([[1123.0, 1366.0], [1203.0, 1367.0], [1199.0, 1571.0], [
 SCEAUX_FRAME_7105 = np.array([[1055.0, 1411.0], [1133.0, 1411.0], [1128.0, 1613.0], [1048.0, 1613.0]])
 
 
-def test_sceaux_window_snaps_and_lifts_onto_the_facade():
+@pytest.mark.parametrize("photo", [False, True], ids=["segments", "photo"])
+def test_sceaux_window_snaps_and_lifts_onto_the_facade(photo):
     net = network("sceaux_castle")
     shot = undistort_shot(shot_named(net, "100_7104.JPG"))
-    snapped = snap_on_crop(shot, SCEAUX_SKETCH)
+    snapped = snap_on_crop(shot, SCEAUX_SKETCH, photo=photo)
     assert snapped.snapped.all()
     assert np.hypot(*(snapped.corners - SCEAUX_FRAME).T).max() < 3.0       # on the frame, not the glass
     # a single-shot plane: the segments are planes fitted to the sparse points around the sketch
@@ -93,7 +99,7 @@ def test_sceaux_window_snaps_and_lifts_onto_the_facade():
     # snapped views agree: DLT through both reprojects within 1 px (measured 0.26-0.81 px).
     other = undistort_shot(shot_named(net, "100_7105.JPG"))
     projected, _ = other.project(corners)
-    there = snap_on_crop(other, projected, tolerance=10.0)
+    there = snap_on_crop(other, projected, tolerance=10.0, photo=photo)
     assert there.snapped.all()
     assert np.hypot(*(there.corners - projected).T).max() < 10.0, (projected, there.corners)
     assert np.hypot(*(there.corners - SCEAUX_FRAME_7105).T).max() < 3.0, there.corners
@@ -114,14 +120,15 @@ STRECHA_SKETCH = np.array([[520.0, 696.0], [602.0, 698.0], [600.0, 832.0], [520.
 STRECHA_CORNER = 1
 
 
-def test_strecha_corner_from_three_sketched_views_matches_the_true_cameras():
+@pytest.mark.parametrize("photo", [False, True], ids=["segments", "photo"])
+def test_strecha_corner_from_three_sketched_views_matches_the_true_cameras(photo):
     folder = shared_data("strecha_castle_p19")
     net = network("strecha_castle_p19")
     truth = read_strecha_cameras(folder / "gt_cameras_fullres", downscale=2.0)
     by_name = {shot.name: shot for shot in net.shots.values()}
     true_by_name = {shot.name: shot for shot in truth.shots.values()}
     first = by_name["0004.jpg"]
-    snapped = snap_on_crop(first, STRECHA_SKETCH)
+    snapped = snap_on_crop(first, STRECHA_SKETCH, photo=photo)
     assert snapped.snapped.all()
     # the second and third views: the first view's window lifted onto the plane of the sparse wall
     # points around it, projected into 0003 and 0005 and snapped there (no pixel typed by hand)
@@ -137,7 +144,7 @@ def test_strecha_corner_from_three_sketched_views_matches_the_true_cameras():
             continue
         shot = by_name[name]
         guess, _ = shot.project(lifted)
-        there = snap_on_crop(shot, guess)
+        there = snap_on_crop(shot, guess, photo=photo)
         assert there.snapped.all(), name
         views.append(there.corners)
     corner = [view[STRECHA_CORNER:STRECHA_CORNER + 1] for view in views]

@@ -157,3 +157,67 @@ def test_nested_outlines_snap_to_the_outermost_that_ends_with_the_edge():
     frame = np.array([[204.0, 154.0], [296.0, 154.0], [296.0, 226.0], [204.0, 226.0]])
     finished = snap_sketch(frame + 0.5, segments, distance_tolerance=2.0)
     assert np.hypot(*(finished.corners - frame).T).max() < 1e-6
+
+
+def _window_photo(top_reveal: int = 125) -> np.ndarray:
+    """A wall (110, noise 2) with an opening at x 200..300, y 150..230 (network pixels): a reveal
+    3 px wide a little lighter than the wall (125; its top part ``top_reveal``) round dark glass (40),
+    and a light stripe on the wall 2 px high, 3 px above the opening (a lintel's edge)."""
+    rng = np.random.default_rng(5)
+    image = 110 + rng.normal(0, 2, (300, 400))
+    image[150:230, 200:300] = 125
+    image[150:153, 203:297] = top_reveal            # the side reveals run up to the corners
+    image[153:227, 203:297] = 40
+    image[145:147, 190:310] = 140
+    return np.clip(np.rint(image), 0, 255).astype(np.uint8)
+
+
+OPENING = np.array([[200.0, 150.0], [300.0, 150.0], [300.0, 230.0], [200.0, 230.0]])
+
+
+def test_with_the_photo_edges_move_from_the_glass_to_the_weak_outline_round_it():
+    """LSD gives the glass's strong edges only (3 px inside); on the photo each edge moves out to
+    the reveal's faint outer step, not on to the lintel's stripe above it."""
+    photo = _window_photo()
+    glass = _rectangle_lines(203, 153, 297, 227)
+    rng = np.random.default_rng(6)
+    for _ in range(10):
+        sketch = OPENING + rng.uniform(-8, 8, OPENING.shape)
+        plain = snap_sketch(sketch, glass, distance_tolerance=12.0)
+        assert np.hypot(*(plain.corners - OPENING).T).min() > 4.0                 # on the glass
+        refined = snap_sketch(sketch, glass, distance_tolerance=12.0, image=photo)
+        assert refined.snapped.all()
+        assert np.hypot(*(refined.corners - OPENING).T).max() < 0.5, refined.corners
+    # a colour photo gives the same lines
+    colour = snap_sketch(OPENING + 5.0, glass, distance_tolerance=12.0, image=cv2.cvtColor(photo, cv2.COLOR_GRAY2BGR))
+    assert np.hypot(*(colour.corners - OPENING).T).max() < 0.5
+
+
+def test_with_the_photo_an_invisible_edge_lies_where_its_neighbours_steps_end():
+    """The top reveal as bright as the wall: no step and no segment at the top; the side steps end
+    there, and the top edge goes through their ends."""
+    photo = _window_photo(top_reveal=110)
+    segments = _rectangle_lines(200, 150, 300, 230)[1:]                         # no top segment
+    sketch = OPENING + [[-6.0, 7.0], [5.0, -8.0], [4.0, 3.0], [-5.0, -2.0]]
+    plain = snap_sketch(sketch, segments, distance_tolerance=12.0)
+    assert not plain.snapped[0] and np.abs(plain.corners[:2, 1] - 150.0).max() > 5.0
+    refined = snap_sketch(sketch, segments, distance_tolerance=12.0, image=photo)
+    assert refined.snapped.all() and refined.segment[0] == -1
+    assert np.hypot(*(refined.corners - OPENING).T).max() < 1.0, refined.corners
+
+
+def test_with_the_photo_an_edge_over_a_flat_wall_stays_unmatched(photo):
+    shot, image, segments = photo
+    truth, _ = shot.project(window_corners(0))
+    sketch = truth.copy()
+    sketch[2:4, 1] -= 60.0                      # the top edge drawn 60 px above the window: plain wall
+    result = snap_sketch(sketch, segments, image.shape[::-1], image=image)
+    assert result.snapped.tolist() == [True, True, False, True]
+    assert np.allclose(result.corners[2:4, 1], sketch[2:4, 1], atol=1e-6)
+    assert np.hypot(*(result.corners[:2] - truth[:2]).T).max() < 2.0
+
+
+def test_a_bad_photo_is_refused(photo):
+    _, image, segments = photo
+    with pytest.raises(SnapwrightError, match="image"):
+        snap_sketch(OPENING, segments, image.shape[::-1], image=np.zeros((4, 4, 2, 2)))

@@ -14,21 +14,32 @@ user traces, the opening (tests/test_photo_synthetic.py measures its suggestions
 The editor's tests (tests/test_photo_edit.py, tests/test_web_photo.py) sketch the recessed pane
 instead and lift it onto the pane's own plane, so the pane is their truth, in 3D and in pixels.
 
-Measured (python -m pytest tests/test_photo_sketch_synthetic.py -s, 2026-12-17): 139 of 280
-sketches (50 %) have all four corners within 2 px. Before: 17 (6 %). Each of the two changes alone:
-the nested-outline rule of photo/sketch.py (the outermost of nested, well-supported outlines
-that end with the edge) on the old textures 56 (20 %); the textures of synth/textures.py (walls a
-mid-tone paint of the light plaster the reveals keep, so the light frames and reveals stand out)
-with the old rule 42 (15 %). The same measurement on two other networks (12 photos, 640 x 480):
-gable seed 2 35 -> 120 of 190 (18 % -> 63 %), hip seed 1 17 -> 163 of 260 (7 % -> 63 %). Not the
-acceptance (all of them): on this network LSD finds a line within 1.5 px of all four outline
-edges in only 17 of the 28 sightings (of 101 of the 112 edges); the misses are, mostly, a top or
-bottom reveal (a soffit in shade, a sill in sun) about as bright as the mid-tone wall, so that
-only its inner edge, 1.5-2.5 px inside the outline, shows, and steep views (windows 30-50 px
-wide) whose short sides have broken pieces or none. Tried this session and not kept (rates with
-the nested rule, each on that experiment's textures): ambient occlusion of reveals and panes by
-the recess's sky view (14 % on the old textures: it dims the light frames and reveals to the
-wall's tone); mid-tone frames in plaster walls (51 %, but
+Measured (python -m pytest tests/test_photo_sketch_synthetic.py -s, 2026-12-17), on the LSD
+segments alone: 139 of 280 sketches (50 %) have all four corners within 2 px. Before: 17 (6 %).
+Each of the two changes alone: the nested-outline rule of photo/sketch.py (the outermost of nested,
+well-supported outlines that end with the edge) on the old textures 56 (20 %); the textures of
+synth/textures.py (walls a mid-tone paint of the light plaster the reveals keep, so the light
+frames and reveals stand out) with the old rule 42 (15 %). The same measurement on two other
+networks (12 photos, 640 x 480): gable seed 2 35 -> 120 of 190 (18 % -> 63 %), hip seed 1 17 -> 163
+of 260 (7 % -> 63 %). The cap of the segments alone: LSD finds a line within 1.5 px of all four
+outline edges in only 17 of the 28 sightings (of 101 of the 112 edges); the misses are, mostly, a
+top or bottom reveal (a soffit in shade, a sill in sun) about as bright as the mid-tone wall, so
+that only its inner edge, 1.5-2.5 px inside the outline, shows, and steep views (windows 30-50 px
+wide) whose short sides have broken pieces or none.
+
+With the photo (snap_sketch(..., image=), as the editor snaps; photo/refine.py): 255 of 280
+(91 %); gable seed 2 176 of 190 (93 %), hip seed 1 237 of 260 (91 %). Per pass: a snapped line
+moving out over the nested steps beyond it 139 -> 227 (120 -> 149, 163 -> 207), then an edge
+placed where its neighbours' steps end (a soffit as bright as the wall, a frame's top taken by LSD
+9-12 px inside) -> 253 (176, 236), then the band search for edges still unmatched -> 255 (176,
+237). Left: steep views
+(windows 35-50 px wide seen from below) whose sides' steps stop at the frame's corners, not the
+opening's, and a shaded reveal whose outer step is 0.14 of the frame's (gable seed 2, 8 of 10
+sketches of one sighting).
+
+Tried this session and not kept (rates with the nested rule, each on that experiment's textures):
+ambient occlusion of reveals and panes by the recess's sky view (14 % on the old textures: it dims
+the light frames and reveals to the wall's tone); mid-tone frames in plaster walls (51 %, but
 tests/test_synth_photos.py needs the frame's edge against the glass to be the window's strongest
 albedo step, and the sparse cloud lost the window points tests/test_photo_edit.py lifts onto);
 LSD at its own scale 1.0 instead of OpenCV's 0.8 (+15 %, but the right edge of Sceaux's window
@@ -52,8 +63,8 @@ from snapwright.synth.render import render
 
 @pytest.fixture(scope="module")
 def sightings():
-    """(truth pixels (4, 2), prepared segments) of every window opening seen whole and facing the
-    shot within 60 degrees, nothing in front of its corners."""
+    """(truth pixels (4, 2), prepared segments, undistorted photo) of every window opening seen
+    whole and facing the shot within 60 degrees, nothing in front of its corners."""
     made = synthesize_network("gable", PhotoSettings(photos=12, width=WIDTH, height=HEIGHT, seed=1))
     found = []
     openings = [ring for w, group in enumerate(made.truth.groups) if group == "window"
@@ -74,17 +85,31 @@ def sightings():
             if not made.scene.unoccluded(shot.center, outside).all():
                 continue
             segments = segments if segments is not None else prepare_segments(detect_segments(image))
-            found.append((pixels, segments))
+            found.append((pixels, segments, image))
     return found
 
 
-def test_ten_pixel_window_sketches_snap_within_two_pixels(sightings):
+def share_within_two_pixels(sightings, photo: bool) -> tuple[int, int]:
+    """(sketches with every corner within 2 px of the truth, sketches), 10 seeds a sighting."""
     within, total = 0, 0
-    for truth, segments in sightings:
+    for truth, segments, image in sightings:
         for seed in range(10):
-            result = snap_sketch(perturbed(truth, 10.0, seed), segments, (WIDTH, HEIGHT))
+            result = snap_sketch(perturbed(truth, 10.0, seed), segments, (WIDTH, HEIGHT),
+                                 image=image if photo else None)
             within += bool(np.hypot(*(result.corners - truth).T).max() < 2.0)
             total += 1
-    print(f"window sketches 10 px off: {within} of {total} ({within / total:.0%}) snap within 2 px")
+    print(f"window sketches 10 px off, {'with' if photo else 'without'} the photo: {within} of {total} "
+          f"({within / total:.0%}) snap within 2 px")
+    return within, total
+
+
+def test_ten_pixel_window_sketches_snap_within_two_pixels_on_segments(sightings):
+    within, total = share_within_two_pixels(sightings, photo=False)
     assert total >= 200
     assert within >= 0.45 * total, (within, total)
+
+
+def test_ten_pixel_window_sketches_snap_within_two_pixels_with_the_photo(sightings):
+    within, total = share_within_two_pixels(sightings, photo=True)
+    assert total >= 200
+    assert within >= 0.88 * total, (within, total)

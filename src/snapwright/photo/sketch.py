@@ -27,6 +27,26 @@ put a window sketched on a recessed pane's plane 0.32 m off in the editor's mult
 snaps Sceaux's window (tests/test_photo_real.py) to its surround 45 px out; a short-range snap (a
 suggestion's finishing snap, 2 px) keeps the best-scored line.
 
+With the photo at hand (``image``; beyond the thesis, which snaps to LSD segments only), the
+lines move onto the photo's intensity steps (:mod:`snapwright.photo.refine`, a band round each
+edge resampled, nothing else of the photo read), in three passes. LSD puts one segment on the
+stronger of two parallel steps a few pixels apart, so a synthetic window's segment often lies on
+the glass's or the frame's edge 2-5 px inside the reveal's faint outer one, the outline, and
+misses the outline of a top or bottom reveal about as bright as the wall altogether. (1) A
+snapped edge's line moves from its own step outward over the nested steps beyond it, each within
+NESTED_STEP pixels of the last, to the outermost one before the wall begins (WALL_SHARE), a stripe
+on the wall (STRIPE_*) or a step that runs on past the corners (END_*), then to its best-fitting
+sub-pixel line. (2) An edge without a line, or whose line lies well inside (END_OVERRIDE) where
+its two neighbours' steps end, takes the line through those ends: the side reveals' steps stop at
+the corners of an invisible top or bottom edge. (3) An edge still without a line takes the
+strongest straight step in its distance band when it stands out of the band's noise (SEARCH_*);
+an edge over a flat wall stays unmatched. Measured (tests/test_photo_sketch_synthetic.py, 10 px
+sketches within 2 px, segments only -> with the photo): gable seed 1 139 -> 255 of 280 (50 % ->
+91 %), gable seed 2 120 -> 176 of 190 (63 % -> 93 %), hip seed 1 163 -> 237 of 260 (63 % -> 91 %).
+Sceaux's and Strecha's windows pass the same checks with the photo as without it
+(tests/test_photo_real.py, "photo"); what they ruled out is noted at the constants (Sceaux's
+stone joints 5-9 px outside its frame, its sill's end, Strecha's surround's end).
+
 Corners become the intersections of consecutive edge lines; an edge without a match keeps
 its sketched line, so its corners slide along it to meet snapped neighbours, and a corner between
 two unmatched edges stays where it was sketched.
@@ -34,7 +54,8 @@ two unmatched edges stays where it was sketched.
 Pixels throughout, in the convention of the segments (normally the network's: top-left pixel
 centre at 0.5, 0.5). Speed: segments are filtered with vectorised tests, first against the
 sketch's bounding box grown by the distance tolerance, then per edge; a sketch against the ~15 000
-segments of a 12-megapixel photo takes about a millisecond (BENCHMARKS.md, "Photo sketching").
+segments of a 12-megapixel photo takes about a millisecond, with the photo 5-20 ms
+(BENCHMARKS.md, "Photo sketching" and "Edge snapping on synthetic photos").
 """
 
 from __future__ import annotations
@@ -44,6 +65,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from snapwright.errors import SnapwrightError
+from snapwright.photo.refine import FINEST_ACROSS, edge_band, outermost_step, refit, step_end, strongest_line
 
 #: default distance tolerance as a fraction of the image diagonal
 DISTANCE_FRACTION = 0.015
@@ -65,6 +87,58 @@ NESTED_DEPTH = 0.2
 NESTED_OPEN = 0.3
 NESTED_GAP = 0.25
 NESTED_EXT = 0.3
+#: with the photo at hand (see the module docstring). Widths marked (tol) are shares of the distance
+#: tolerance (measured at 640 x 480, whose default tolerance is 12 px), those marked (extent) of
+#: the sketch's smaller extent. (1) A snapped edge's line starts from its own step (within
+#: REFINE_INNER px) and reaches out to NESTED_DEPTH (extent) or 1 (tol), over steps (local maxima of
+#: the contrast) of REFINE_SHARE of the band's strongest and STEP_SIGNIFICANCE standard errors,
+REFINE_INNER = 1.0
+REFINE_SHARE = 0.15
+STEP_SIGNIFICANCE = 12.0
+#: ... each at most NESTED_STEP px beyond the last taken: LSD resolves parallel steps further apart
+#: (the nested rule chooses among them), not closer ones (a synthetic reveal 2-5 px wide gives one
+#: segment, on its stronger edge); 6 px, not more: Sceaux's frame (tests/test_photo_real.py) has
+#: weak stone joints 6-9 px outside it,
+NESTED_STEP = 6.0
+#: ... while the intensity halfway to the next step is not yet the wall's (the band's outer half)
+#: within WALL_SHARE of the next step's height (Sceaux's frame has a stone joint 5.6 px outside it),
+WALL_SHARE = 0.5
+#: ... measured over the edge's middle (a REFINE_TRIM share of its length left out at either end),
+#: while the last step taken ends with the edge and passing over steps that do not: contrast over
+#: the stretches END_GAP to END_GAP + END_STRETCH (tol) past the ends at most END_CONTINUATION of
+#: the step's (a sill, a string course),
+REFINE_TRIM = 0.1
+END_GAP = 0.25
+END_STRETCH = 0.5
+END_CONTINUATION = 0.5
+#: ... and ending before a stripe on the wall: a step of the other polarity followed within
+#: STRIPE_WIDTH (tol) by one of its own other polarity, the weaker at least STRIPE_SHARE of the
+#: stronger (a lintel's edge 2-4 px above a synthetic window).
+STRIPE_WIDTH = 0.25
+STRIPE_SHARE = 0.6
+#: (2) An edge with no line, or with one more than END_OVERRIDE (extent) inside where its
+#: neighbours' steps end (fall below half their level for END_RUN (tol)), takes the line through
+#: both ends, or, when they lie more than END_PARALLEL (tol) apart across it, the line parallel to
+#: its own through the outer one (a side's step can stop at the frame's corner), when that turns
+#: from the sketched edge by no more than the edge's angle tolerance. 0.2: at 0.15 Strecha's
+#: window (tests/test_photo_real.py) takes its surround's right end 14 px outside the frame,
+#: which the other views' segments do not show; 0.1 puts Sceaux's second view on the sill's end
+#: 5-7 px outside; 0.25 loses 11 of 280 sketches.
+END_RUN = 0.25
+END_OVERRIDE = 0.2
+END_PARALLEL = 0.33
+#: (3) An edge still without a line takes the strongest straight step in its distance band (a
+#: SEARCH_TRIM share of its length left out at either end, where the sketched corners are off)
+#: with SEARCH_SIGNIFICANCE standard errors and SEARCH_CONTRAST times the spread of the band's
+#: lines' contrasts (over the plaster of tests/photo_scene.py the best line reaches 8.6 standard
+#: errors, the texture being correlated along it, but 4.7 spreads).
+SEARCH_SIGNIFICANCE = 8.0
+SEARCH_CONTRAST = 8.0
+SEARCH_TRIM = 0.2
+#: samples across an edge: the tolerance / ACROSS_SAMPLES apart and at least FINEST_ACROSS (the
+#: derivative's scale grows with them: finer ones put Sceaux's edges on its stone's fine joints);
+#: a line found on them is fitted again on FINEST_ACROSS samples
+ACROSS_SAMPLES = 48
 
 
 @dataclass(frozen=True)
@@ -150,7 +224,8 @@ def check_sketch(sketch: np.ndarray, name: str = "sketch") -> np.ndarray:
 def snap_sketch(sketch: np.ndarray, segments: np.ndarray | PreparedSegments,
                 image_size: tuple[int, int] | None = None, *, angle_tolerance: float = 10.0,
                 distance_tolerance: float | None = None, min_overlap: float = 0.4,
-                collinear_tolerance: float = 1.5, min_corner_angle: float = 15.0) -> SketchSnap:
+                collinear_tolerance: float = 1.5, min_corner_angle: float = 15.0,
+                image: np.ndarray | None = None) -> SketchSnap:
     """Snap the edges of ``sketch`` (K, 2) pixels to ``segments`` ((N, 4) x1 y1 x2 y2 or
     :func:`prepare_segments`).
 
@@ -165,6 +240,8 @@ def snap_sketch(sketch: np.ndarray, segments: np.ndarray | PreparedSegments,
     module docstring).
     Consecutive lines closer than ``min_corner_angle`` degrees to parallel do not intersect
     reliably: their corner is the sketched corner moved onto them instead.
+    ``image`` (grey or BGR, in the segments' pixels): the photo the lines then move onto (see the
+    module docstring); an edge placed on it without a segment has ``segment`` -1.
     """
     corners = check_sketch(sketch)
     prepared = prepare_segments(segments)
@@ -261,6 +338,10 @@ def snap_sketch(sketch: np.ndarray, segments: np.ndarray | PreparedSegments,
         matched[i] = int(near[rows[best]])
         support[i] = pooled[best] / edge_length
 
+    if image is not None:
+        _refine_on_image(image, corners, lines, snapped, support, outward, distance_tolerance, nest,
+                         np.sin(np.radians(min_corner_angle)), sin_tolerance)
+
     result = corners.copy()
     sin_corner = np.sin(np.radians(min_corner_angle))
     for k in range(count):
@@ -273,6 +354,110 @@ def snap_sketch(sketch: np.ndarray, segments: np.ndarray | PreparedSegments,
             point = np.mean(moved, axis=0)
         result[k] = point
     return SketchSnap(result, corners, snapped, matched, support, lines)
+
+
+def _refine_on_image(image: np.ndarray, corners: np.ndarray, lines: np.ndarray, snapped: np.ndarray,
+                     support: np.ndarray, outward: float, tolerance: float, nest: float, sin_corner: float,
+                     sin_tolerance: float) -> None:
+    """The edges' lines, in place, moved onto the image's intensity steps in the module
+    docstring's three passes."""
+    count = len(corners)
+    across = max(FINEST_ACROSS, tolerance / ACROSS_SAMPLES)
+    outwards = [outward * _left_normal(corners[i], corners[(i + 1) % count]) for i in range(count)]
+    _outermost_steps(image, corners, lines, snapped, outwards, tolerance, nest, sin_corner, across)
+    _lines_from_neighbour_ends(image, corners, lines, snapped, outwards, tolerance, sin_tolerance, across)
+    _search_unmatched(image, corners, lines, snapped, support, outwards, tolerance, across)
+
+
+def _outermost_steps(image: np.ndarray, corners: np.ndarray, lines: np.ndarray, snapped: np.ndarray,
+                     outwards: list[np.ndarray], tolerance: float, nest: float, sin_corner: float,
+                     across: float) -> None:
+    """Pass (1): each snapped edge's line onto the outermost nested step beyond it, in place."""
+    count = len(corners)
+    for i in np.flatnonzero(snapped):
+        # the edge's ends where its neighbours' lines cross it (the sketched corners are 10 px off)
+        ends = []
+        for j, corner in (((i - 1) % count, corners[i]), ((i + 1) % count, corners[(i + 1) % count])):
+            crossing = _intersect(lines[i], lines[j], sin_corner)
+            ends.append(crossing if crossing is not None and np.hypot(*(crossing - corner)) <= 2 * tolerance
+                        else _foot(lines[i], corner))
+        outer = min(nest, tolerance) if nest > 0 else tolerance
+        band = edge_band(image, ends[0], ends[1], outwards[i], outer + STRIPE_WIDTH * tolerance, trim=REFINE_TRIM,
+                         beyond=(END_GAP + END_STRETCH) * tolerance, across=across)
+        found = None if band is None else \
+            outermost_step(band, min(REFINE_INNER, outer), outer, REFINE_SHARE, STEP_SIGNIFICANCE, NESTED_STEP,
+                           WALL_SHARE, END_GAP * tolerance, END_CONTINUATION, STRIPE_WIDTH * tolerance, STRIPE_SHARE)
+        if found is not None:
+            lines[i] = _along(refit(image, band, found, REFINE_TRIM).line, lines[i][2:])
+
+
+def _lines_from_neighbour_ends(image: np.ndarray, corners: np.ndarray, lines: np.ndarray, snapped: np.ndarray,
+                               outwards: list[np.ndarray], tolerance: float, sin_tolerance: float,
+                               across: float) -> None:
+    """Pass (2): an edge with no line, or with one well inside where its neighbours' steps end,
+    onto those ends, in place."""
+    count = len(corners)
+    extent = float(np.ptp(corners, axis=0).min())
+    for i in range(count):
+        before, after = (i - 1) % count, (i + 1) % count
+        if not (snapped[before] and snapped[after]):
+            continue
+        ends = [step_end(image, lines[j], _foot(lines[j], 0.5 * (corners[j] + corners[(j + 1) % count])), corner,
+                         tolerance, outwards[j], END_RUN * tolerance, across)
+                for j, corner in ((before, corners[i]), (after, corners[after]))]
+        if snapped[i]:
+            # the line a nested outline's inner edge gave lies well inside both ends (one may be
+            # missing or early: a side's step can stop at the frame's corner): parallel to it
+            # through the outer end, or through both where they agree
+            side = np.array([-lines[i][3], lines[i][2]])
+            side = side if side @ outwards[i] >= 0 else -side
+            outside = [-np.inf if e is None else float((e - lines[i][:2]) @ side) for e in ends]
+            outer = int(np.argmax(outside))
+            if outside[outer] <= END_OVERRIDE * extent:
+                continue
+            if abs(outside[1] - outside[0]) > END_PARALLEL * tolerance:
+                lines[i] = np.r_[ends[outer], lines[i][2:]]
+                continue
+        elif ends[0] is None or ends[1] is None:
+            continue
+        if np.hypot(*(ends[1] - ends[0])) < 1.0:
+            continue
+        direction = (ends[1] - ends[0]) / np.hypot(*(ends[1] - ends[0]))
+        # one neighbour's step running on past the corner tilts the line: it must stay near the
+        # sketched edge's direction (opposite edges of a window seen from below converge by up
+        # to 16 degrees on the synthetic networks, so they give no tighter test)
+        edge = corners[after] - corners[i]
+        if abs(direction[0] * edge[1] - direction[1] * edge[0]) / np.hypot(*edge) > \
+                max(sin_tolerance, np.sin(np.arctan(2 * tolerance / np.hypot(*edge)))):
+            continue
+        lines[i] = np.r_[ends[0], direction]
+        snapped[i] = True
+
+
+def _search_unmatched(image: np.ndarray, corners: np.ndarray, lines: np.ndarray, snapped: np.ndarray,
+                      support: np.ndarray, outwards: list[np.ndarray], tolerance: float, across: float) -> None:
+    """Pass (3): an edge still without a line onto the strongest significant straight step of its
+    distance band, in place; over a flat wall it stays as sketched."""
+    count = len(corners)
+    for i in np.flatnonzero(~snapped):
+        a, b = corners[i], corners[(i + 1) % count]
+        band = edge_band(image, a, b, outwards[i], tolerance, trim=SEARCH_TRIM, across=across)
+        found = None if band is None else strongest_line(band, tolerance, SEARCH_SIGNIFICANCE, SEARCH_CONTRAST)
+        if found is not None:
+            lines[i] = _along(found.line, b - a)
+            snapped[i] = True
+            support[i] = 1.0 - 2 * SEARCH_TRIM
+
+
+def _left_normal(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The unit normal to the left of the edge a -> b."""
+    d = (b - a) / np.hypot(*(b - a))
+    return np.array([-d[1], d[0]])
+
+
+def _along(line: np.ndarray, direction: np.ndarray) -> np.ndarray:
+    """The line (x, y, dx, dy) with its direction turned to agree with ``direction``."""
+    return line if line[2:] @ direction >= 0 else np.r_[line[:2], -line[2:]]
 
 
 def _off_lines(points: np.ndarray, origins: np.ndarray, normals: np.ndarray) -> np.ndarray:

@@ -130,9 +130,12 @@ class PhotoWorkspace:
             return self._prepared[sid]
 
     def snap(self, sid: int, points: np.ndarray) -> SketchSnap:
-        """The sketch's edges snapped to the shot's segments."""
+        """The sketch's edges snapped to the shot's segments and refined on its photo (read once and
+        kept, as for the editor's view; without an image file, on the segments alone)."""
         camera = self.shots[sid].camera
-        return snap_sketch(points, self.prepared(sid), (camera.width, camera.height))
+        shot = self._originals[sid]
+        photo = self.photo(sid) if shot.image is not None and shot.image.is_file() else None
+        return snap_sketch(points, self.prepared(sid), (camera.width, camera.height), image=photo)
 
     def segment_cloud(self, points: np.ndarray, labels: np.ndarray, segments: dict) -> tuple[SegmentCloud, np.ndarray]:
         """The project's cloud grouped by segment, and the model's segment id of each row (the model's

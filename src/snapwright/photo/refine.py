@@ -1,0 +1,323 @@
+"""Image-gradient lines near a sketched or snapped edge (issue 10; beyond thesis 6.5.2, which
+snaps to LSD segments only).
+
+Only the pixels of a thin band around the edge are read: the band is resampled (``cv2.remap``,
+bilinear) on a grid of ``along`` x ``across`` points in the edge's frame, so a 12-megapixel photo
+costs no more than a small one. A candidate line is given by its offsets across the edge at the
+edge's two ends (``o1`` at the start, ``o2`` at the end); its contrast is the mean, over the
+samples along it, of the intensity's derivative across the edge (outward positive), and its
+significance that mean over its standard error (the spread of the derivative along the line
+divided by the square root of the number of samples, at least a pixel apart): a line over a flat
+or randomly textured region stays near zero whatever its offset. Texture correlated along a line
+(a plaster's blotches) lets the best of many lines reach several standard errors by chance, so a
+search over many lines (:func:`strongest_line`) also asks how far its best stands out of the
+others. :func:`outermost_step` follows nested steps outward from a snapped line, :func:`refit`
+fits a line below the samples, :func:`step_end` finds where a step along a line stops.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from snapwright.errors import SnapwrightError
+
+#: finest spacing of the samples across an edge, in pixels
+FINEST_ACROSS = 0.25
+#: samples along an edge at most (a long edge is sampled more than a pixel apart)
+MAX_ALONG = 128
+#: samples along an edge for a coarse search grid's lines
+COARSE_ALONG = 32
+#: grey from BGR (ITU-R 601, as cv2.cvtColor)
+BGR_WEIGHTS = np.array([0.114, 0.587, 0.299], dtype=np.float32)
+
+
+@dataclass(frozen=True)
+class EdgeBand:
+    """The derivative across an edge sampled in its frame: the edge runs from ``origin`` along the
+    unit ``along_dir`` for ``length`` pixels, ``normal`` points outward; ``t`` (J,) the positions
+    along it that were sampled (``step`` pixels apart, possibly beyond its ends), ``inner`` (J,)
+    those on its middle, ``s`` (S,) the offsets across, ``derivative`` (J, S) the intensity's
+    derivative along ``normal`` (grey levels per pixel, the central difference over two samples
+    ``across`` pixels apart on either side)."""
+
+    origin: np.ndarray
+    along_dir: np.ndarray
+    normal: np.ndarray
+    length: float
+    t: np.ndarray
+    s: np.ndarray
+    derivative: np.ndarray
+    inner: np.ndarray
+    step: float
+    across: float
+
+    def profile(self, o1: np.ndarray, o2: np.ndarray, rows: np.ndarray | None = None
+                ) -> tuple[np.ndarray, np.ndarray]:
+        """(contrast, significance) of the lines with end offsets ``o1``, ``o2`` (same shape, any),
+        each the mean derivative along the line and that mean over its standard error, over the
+        samples along the edge that ``rows`` (a boolean mask over ``t``) picks (default: the
+        middle, ``inner``)."""
+        o1, o2 = np.broadcast_arrays(np.asarray(o1, dtype=np.float64), np.asarray(o2, dtype=np.float64))
+        shape = o1.shape
+        picked = np.flatnonzero(self.inner if rows is None else rows)
+        if len(picked) == 0:
+            return np.zeros(shape), np.zeros(shape)
+        w = (self.t[picked] / self.length).astype(np.float32)
+        first = ((o1.reshape(-1, 1) - self.s[0]) / self.across).astype(np.float32)
+        last = ((o2.reshape(-1, 1) - self.s[0]) / self.across).astype(np.float32)
+        position = first + (last - first) * w                                    # (C, J) in samples
+        low = np.clip(position.astype(np.int32), 0, len(self.s) - 2)
+        frac = np.clip(position - low, 0.0, 1.0)
+        # gathered from the picked rows, flattened (faster than a 2D fancy index)
+        rows = self.derivative[picked]
+        flat = low + (np.arange(len(picked), dtype=np.int32) * rows.shape[1])[None, :]
+        values = np.take(rows, flat) * (1.0 - frac) + np.take(rows, flat + 1) * frac
+        mean = values.mean(axis=1, dtype=np.float64)
+        spread = values.std(axis=1)
+        significance = mean / np.maximum(spread / np.sqrt(len(picked)), 1e-6)   # samples >= 1 px apart
+        return mean.reshape(shape), significance.reshape(shape)
+
+
+def edge_band(image: np.ndarray, start: np.ndarray, end: np.ndarray, outward: np.ndarray, reach: float,
+              trim: float = 0.15, beyond: float = 0.0, across: float = FINEST_ACROSS,
+              along: float | None = None) -> EdgeBand | None:
+    """The band of ``reach`` pixels either side of the edge ``start`` -> ``end`` (pixels, the
+    network's convention: top-left pixel centre at 0.5, 0.5) in ``image`` (grey or BGR, read with
+    its border replicated), sampled ``across`` pixels apart across the edge and ``along`` pixels
+    apart along it (default: a pixel, or MAX_ALONG samples over a longer edge) from ``beyond``
+    pixels before the edge's start to as far past its end; its middle leaves a ``trim`` share of
+    its length out at either end (where the neighbouring edges' corners are). ``outward`` a vector
+    on the side that counts as outside. None for an edge shorter than 3 samples."""
+    image = np.asarray(image)
+    if image.ndim not in (2, 3) or image.size == 0:
+        raise SnapwrightError(f"expected a grey (H, W) or colour (H, W, 3) image, got shape {image.shape}", "image")
+    start, end = np.asarray(start, dtype=np.float64), np.asarray(end, dtype=np.float64)
+    length = float(np.hypot(*(end - start)))
+    along = max(1.0, length / MAX_ALONG) if along is None else along
+    if length < 3 * along:
+        return None
+    d = (end - start) / length
+    normal = np.array([-d[1], d[0]])
+    if normal @ np.asarray(outward, dtype=np.float64) < 0:
+        normal = -normal
+    t = np.arange(-beyond, length + beyond + 1e-9, along)
+    inner = (t >= trim * length) & (t <= (1.0 - trim) * length)
+    half = reach + 2 * across
+    s = np.arange(-half, half + 1e-9, across)
+    t32, s32 = t.astype(np.float32)[:, None], s.astype(np.float32)[None, :]
+    map_x = np.float32(start[0] - 0.5) + t32 * np.float32(d[0]) + s32 * np.float32(normal[0])     # (J, S)
+    map_y = np.float32(start[1] - 0.5) + t32 * np.float32(d[1]) + s32 * np.float32(normal[1])
+    band = cv2.remap(image, map_x, map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE).astype(np.float32)
+    if band.ndim == 3:
+        band = band[..., :3] @ BGR_WEIGHTS if band.shape[2] >= 3 else band[..., 0]
+    derivative = (band[:, 4:] - band[:, :-4]) / (4 * across)
+    return EdgeBand(start, d, normal, length, t, s[2:-2], derivative, inner, along, across)
+
+
+@dataclass(frozen=True)
+class Step:
+    """A straight intensity step found in a band: ``line`` (x, y, dx, dy) with the direction of the
+    band's edge, ``contrast`` its mean derivative outward (grey levels per pixel), ``significance``
+    that over its standard error, ``offsets`` (o1, o2) its offsets at the band edge's two ends."""
+
+    line: np.ndarray
+    contrast: float
+    significance: float
+    offsets: tuple[float, float]
+
+
+def _step(band: EdgeBand, o1: float, o2: float) -> Step:
+    contrast, significance = band.profile(np.array(o1), np.array(o2))
+    p = band.origin + o1 * band.normal
+    q = band.origin + band.length * band.along_dir + o2 * band.normal
+    d = (q - p) / np.hypot(*(q - p))
+    return Step(np.array([p[0], p[1], d[0], d[1]]), float(contrast), float(significance), (float(o1), float(o2)))
+
+
+def _thinned(rows: np.ndarray) -> np.ndarray:
+    """Every few of the samples ``rows`` picks, about COARSE_ALONG of them (a coarse grid's lines
+    differ by more than the noise of that many)."""
+    return rows & (np.cumsum(rows) % max(1, int(rows.sum()) // COARSE_ALONG) == 0)
+
+
+def _tilted(band: EdgeBand, o1: float, o2: float, polarity: float, reach: float, step: float) -> tuple[float, float]:
+    """The (o1, o2) within ``reach`` of the given ends whose line has the strongest contrast of
+    ``polarity``: searched on a grid of ``step``, then of a quarter of it, then refined by a
+    parabola through the neighbouring parallel shifts (the coarse grid over COARSE_ALONG samples)."""
+    for spacing, extent, rows in ((step, reach, _thinned(band.inner)), (step / 4, step, None)):
+        grid = np.arange(-extent, extent + 1e-9, spacing)
+        a, b = np.meshgrid(o1 + grid, o2 + grid, indexing="ij")
+        contrast, _ = band.profile(a, b, rows)
+        i, j = np.unravel_index(int(np.argmax(polarity * contrast)), contrast.shape)
+        o1, o2 = float(a[i, j]), float(b[i, j])
+    spacing = step / 4
+    values, _ = band.profile(o1 + np.array([-spacing, 0.0, spacing]), o2 + np.array([-spacing, 0.0, spacing]))
+    values = polarity * values
+    curvature = values[0] - 2 * values[1] + values[2]
+    if curvature < 0:
+        shift = float(np.clip(0.5 * (values[0] - values[2]) / curvature, -1.0, 1.0)) * spacing
+        o1, o2 = o1 + shift, o2 + shift
+    return o1, o2
+
+
+def outermost_step(band: EdgeBand, inner: float, outer: float, min_share: float, min_significance: float,
+                   max_gap: float, wall_share: float, gap: float, max_continuation: float, stripe: float,
+                   stripe_share: float) -> Step | None:
+    """The outermost of the nested steps that continue the band line's own step outward, between
+    ``inner`` pixels inside and ``outer`` outside the line, parallel to the strongest step there.
+
+    Steps are local maxima of the contrast's magnitude (as a function of the offset) of at least
+    ``min_share`` of the strongest and ``min_significance`` standard errors; the first is the one
+    nearest the line, within ``inner`` of it. Outward from it, each further step within ``max_gap`` pixels of the last
+    taken takes over (the reveal's outer edge beyond the frame's) unless the search ends first:
+    the last step taken runs on past the edge's ends (its contrast over the band's samples more
+    than ``gap`` pixels beyond them keeps more than ``max_continuation`` of its level: a sill, a
+    string course), or the intensity halfway to the next step is the wall's (the median over the
+    band's outer half) within ``wall_share`` of that step's height (the wall has begun), or the
+    next step is the near side of a stripe on the wall (a lintel's, a shadow's): of the other
+    polarity and followed within ``stripe`` pixels by a step of its own other polarity, the weaker
+    of the two at least ``stripe_share`` of the stronger, or of the same polarity with the contrast before it turned
+    significantly (half ``min_significance``) to the other. A step that runs on past the ends is
+    passed over. The step found is tilted and shifted to its best fit on the band's samples
+    (:func:`refit` fits it on finer ones); None when the line itself (within ``inner``) is no step.
+    """
+    step = band.across
+    offsets = np.arange(-inner, outer + stripe + 1e-9, step)     # the band must reach this far
+    contrast, _ = band.profile(offsets, offsets)
+    value = np.abs(contrast)
+    within = offsets <= outer + 1e-9
+    if within.sum() < 3 or not value[within].max() > 0:
+        return None
+    # the nested steps are parallel: take the direction of the strongest one (a segment's own
+    # direction is off by a few tenths of a pixel over its length, which smears faint steps)
+    strongest = int(np.argmax(np.where(within, value, -1.0)))
+    o1, o2 = _tilted(band, offsets[strongest], offsets[strongest], float(np.sign(contrast[strongest])),
+                     2 * step, step)
+    tilt = 0.5 * (o2 - o1)
+    contrast, significance = band.profile(offsets - tilt, offsets + tilt)
+    value = np.abs(contrast)
+    strongest = int(np.argmax(np.where(within, value, -1.0)))
+    padded = np.concatenate([[-np.inf], value, [-np.inf]])
+    peaks = np.flatnonzero((value >= padded[:-2]) & (value >= padded[2:]) & (value >= min_share * value[strongest]) &
+                           (np.abs(significance) >= min_significance))
+    near = peaks[np.abs(offsets[peaks]) <= max(inner, 2 * step)]
+    if len(near) == 0:
+        return None                                 # the line's own step is too faint to start from
+    start = int(near[np.argmin(np.abs(offsets[near]))])
+    outside = (band.t < -gap) | (band.t > band.length + gap)
+    sign = np.sign(contrast)
+
+    def runs_on(j: int) -> bool:                  # past the edge's ends, as a sill or a string course
+        beyond, _ = band.profile(offsets[j:j + 1] - tilt, offsets[j:j + 1] + tilt, outside)
+        return bool(outside.any()) and sign[j] * beyond[0] > max_continuation * value[j]
+
+    # the mean intensity across the edge (up to a constant), and the wall's: its median over the
+    # band's outer half
+    level = np.cumsum(contrast) * step
+    wall = float(np.median(level[offsets >= 0.5 * outer]))
+    pixel = max(1, int(round(1.0 / step)))
+    answer = start
+    later = peaks[peaks > start]
+    for n, k in enumerate(later):
+        if not within[k] or offsets[k] - offsets[answer] > max_gap or runs_on(answer):
+            break
+        # the wall begins at the last step taken already: the intensity halfway to this one is the
+        # wall's within ``wall_share`` of this one's height
+        height = abs(level[min(k + pixel, len(level) - 1)] - level[max(k - pixel, 0)])
+        if abs(level[(answer + k) // 2] - wall) < wall_share * height:
+            break
+        if sign[k] != sign[answer] and n + 1 < len(later):
+            following = later[n + 1]
+            if sign[following] != sign[k] and offsets[following] - offsets[k] <= stripe and \
+                    min(value[k], value[following]) >= stripe_share * max(value[k], value[following]):
+                break
+        if sign[k] == sign[answer] and np.any(sign[answer] * significance[answer:k] <= -0.5 * min_significance):
+            break                               # a stripe too faint to count as a step of its own
+        if not runs_on(k):
+            answer = k
+    o = float(offsets[answer])
+    return _step(band, *_tilted(band, o - tilt, o + tilt, float(sign[answer]), 2 * step, step))
+
+
+def refit(image: np.ndarray, band: EdgeBand, found: Step, trim: float) -> Step:
+    """``found`` (a step of ``band``) fitted again on a band of FINEST_ACROSS samples round it
+    (``trim`` as ``band``'s) where ``band``'s are coarser: on coarse samples, whose derivative is
+    linear between them, lines tilted by up to a sample at either end score alike."""
+    if band.across <= FINEST_ACROSS:
+        return found
+    o1, o2 = found.offsets
+    start = band.origin + o1 * band.normal
+    end = band.origin + band.length * band.along_dir + o2 * band.normal
+    fine = edge_band(image, start, end, band.normal, 2 * band.across, trim=trim, along=band.step)
+    if fine is None:
+        return found
+    return _step(fine, *_tilted(fine, 0.0, 0.0, float(np.sign(found.contrast)), band.across, FINEST_ACROSS))
+
+
+def strongest_line(band: EdgeBand, reach: float, min_significance: float, min_contrast: float,
+                   cells: int = 16) -> Step | None:
+    """The line of strongest contrast (either polarity) whose ends lie within ``reach`` pixels of
+    the band edge's ends, searched on a grid of at most (2 ``cells`` + 1)^2 end offsets and refined
+    on finer grids; None unless it has ``min_significance`` standard errors and ``min_contrast``
+    times the spread of the grid's contrasts (their median absolute deviation, as a standard
+    deviation): over a textured wall, whose texture is correlated along a line, the best of
+    thousands of lines has several standard errors by chance, but stands no further out of the
+    other lines' contrasts than chance allows."""
+    step = max(2 * band.across, reach / cells)
+    grid = np.arange(-reach, reach + 1e-9, step)
+    a, b = np.meshgrid(grid, grid, indexing="ij")
+    contrast, significance = band.profile(a, b, _thinned(band.inner))
+    i, j = np.unravel_index(int(np.argmax(np.abs(contrast))), contrast.shape)
+    spread = 1.4826 * float(np.median(np.abs(contrast - np.median(contrast))))
+    if abs(significance[i, j]) < min_significance or abs(contrast[i, j]) < min_contrast * spread:
+        return None
+    polarity = float(np.sign(contrast[i, j]))
+    o1, o2 = float(a[i, j]), float(b[i, j])
+    while step > band.across:
+        o1, o2 = _tilted(band, o1, o2, polarity, step, step / 2)
+        step /= 2
+    found = _step(band, o1, o2)
+    return found if abs(found.significance) >= min_significance else None
+
+
+def step_end(image: np.ndarray, line: np.ndarray, inside: np.ndarray, near: np.ndarray, reach: float,
+             outward: np.ndarray, run: float, across: float = FINEST_ACROSS) -> np.ndarray | None:
+    """Where the intensity step along ``line`` (x, y, dx, dy) ends beyond ``near`` (a point by the
+    line's end, within ``reach`` pixels either side), coming from ``inside`` (a point by the line's
+    middle, where the step is): the first place within that stretch after which the derivative
+    across the line stays below half its median between ``inside`` and the stretch for ``run``
+    pixels; ``outward`` fixes which side is outside. None when the step has no clear level or
+    does not end within the stretch."""
+    origin, d = line[:2], line[2:] / np.hypot(*line[2:])
+    a, b = float((inside - origin) @ d), float((near - origin) @ d)
+    toward = 1.0 if b >= a else -1.0
+    start = origin + a * d
+    end = origin + (b + toward * (reach + run)) * d
+    step = max(0.5, run / 6)
+    band = edge_band(image, start, end, outward, across, trim=0.0, across=across, along=step)
+    if band is None:
+        return None
+    along = band.t                                          # from ``inside`` toward ``near``
+    level = band.derivative.mean(axis=1)
+    first = abs(b - a) - reach
+    if first <= 1.0:
+        return None
+    body = level[along < first]
+    polarity = float(np.sign(np.median(body)))
+    strength = polarity * float(np.median(body))
+    if strength <= 0 or np.mean(polarity * body > 0.5 * strength) < 0.75:
+        return None
+    weak = polarity * level < 0.5 * strength
+    window = max(2, int(round(run / step)))
+    for k in np.flatnonzero((along >= first) & weak):
+        if k + window <= len(weak) and weak[k:k + window].all():
+            if k == 0 or along[k] <= first:
+                return None
+            # the half-level crossing between the last strong sample and the first weak one
+            hi, lo = polarity * level[k - 1], polarity * level[k]
+            share = (hi - 0.5 * strength) / max(hi - lo, 1e-9)
+            return band.origin + (along[k - 1] + step * share) * band.along_dir
+    return None
