@@ -183,25 +183,24 @@ def convex_pieces(flat: np.ndarray, ring_ends: list[int]) -> list[np.ndarray]:
     convex (Hertel-Mehlhorn), so neighbours sharing the polygon's edges see no T-junctions.
     """
     flat = np.asarray(flat, dtype=np.float64)
-    pieces = [list(t) for t in conforming_triangles(flat, ring_ends)]
-    merged = True
-    while merged:
-        merged = False
-        owner = {}
-        for index, piece in enumerate(pieces):
-            for a, b in zip(piece, piece[1:] + piece[:1]):
-                owner[(a, b)] = index
-        for (a, b), first in owner.items():
-            second = owner.get((b, a))
-            if second is None or second == first:
-                continue
-            union = _splice(pieces[first], pieces[second], a, b)
-            if _is_convex(flat[union]):
-                pieces[first] = union
-                pieces.pop(second)
-                merged = True
-                break
-    return [np.asarray(p, dtype=np.int64) for p in pieces]
+    pieces: list[list[int] | None] = [list(t) for t in conforming_triangles(flat, ring_ends)]
+    owner = {edge: index for index, piece in enumerate(pieces) for edge in _ring_edges(piece)}
+    # one pass over the diagonals (each shared edge once), the owners kept as pieces merge
+    for a, b in list(owner):
+        first, second = owner.get((a, b)), owner.get((b, a))
+        if first is None or second is None or first == second:
+            continue
+        union = _splice(pieces[first], pieces[second], a, b)
+        if _is_convex(flat[union]):
+            for edge in _ring_edges(pieces[second]):
+                owner[edge] = first
+            del owner[(a, b)], owner[(b, a)]
+            pieces[first], pieces[second] = union, None
+    return [np.asarray(p, dtype=np.int64) for p in pieces if p is not None]
+
+
+def _ring_edges(ring: list[int]) -> list[tuple[int, int]]:
+    return list(zip(ring, ring[1:] + ring[:1]))
 
 
 def conforming_triangles(flat: np.ndarray, ring_ends: list[int]) -> np.ndarray:
@@ -210,7 +209,13 @@ def conforming_triangles(flat: np.ndarray, ring_ends: list[int]) -> np.ndarray:
     flat = np.asarray(flat, dtype=np.float64)
     triangles = np.asarray(mapbox_earcut.triangulate_float64(
         flat, np.asarray(ring_ends, dtype=np.uint32)), dtype=np.int64).reshape(-1, 3)
-    return np.array(_split_at_collinear_vertices([list(t) for t in triangles], flat), dtype=np.int64).reshape(-1, 3)
+    triangles = np.array(_split_at_collinear_vertices([list(t) for t in triangles], flat), dtype=np.int64).reshape(-1, 3)
+    # a triangle split at a vertex on its own side leaves a zero-area piece (a, p, p) that would use
+    # the side twice more: drop them
+    a, b, c = (flat[triangles[:, k]] for k in range(3))
+    area = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+    scale = float(np.ptp(flat, axis=0).max()) if len(flat) else 0.0
+    return triangles[np.abs(area) > 1e-12 * scale ** 2]
 
 
 def _split_at_collinear_vertices(triangles: list[list[int]], flat: np.ndarray) -> list[list[int]]:
