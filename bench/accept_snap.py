@@ -5,7 +5,8 @@ diagonal, of the bare volumes (``--details`` adds windows, doors and other openi
 --outliers 0.01`` adds occlusion holes and outliers), reconstructed with default parameters and
 measured against the truth: watertight by vertex indices (boundary / non-manifold edges), Metro
 distances relative to the diagonal (model-to-truth mean and max, truth-to-model mean), polygon
-count against the truth's (coplanar edge-connected truth faces count as one), seconds.
+count against the truth's (coplanar edge-connected truth faces count as one), openings (recessed
+windows and doors modeled / found / the truth's), seconds.
 
     .venv/bin/python bench/accept_snap.py [--seeds 3] [--details] [--holes 3 --outliers 0.01]
 """
@@ -31,7 +32,7 @@ def main() -> None:
     parser.add_argument("--outliers", type=float, default=0.0)
     parser.add_argument("--types", nargs="*", default=sorted(BUILDING_TYPES))
     args = parser.parse_args()
-    print(f"{'type':10s} seed  closed  mean      max       t2m       polygons  seconds")
+    print(f"{'type':10s} seed  closed  mean      max       t2m       polygons  openings  seconds")
     rows = []
     for kind in args.types:
         for seed in range(args.seeds):
@@ -47,13 +48,17 @@ def main() -> None:
             row = (kind, seed, closed, measured["model_to_reference"]["mean"], measured["model_to_reference"]["max"],
                    measured["reference_to_model"]["mean"], polygons, truth_polygons, seconds)
             rows.append(row)
+            # modeled / found (recessed windows and doors, recon.recesses) against the truth's panes
+            openings = result.report()["openings"] or {"found": 0, "modeled": 0}
+            panes = sum(1 for name in set(truth.objects) if name.startswith(("window", "door")))
             print(f"{kind:10s} {seed:4d}  {'yes' if closed else 'NO ':6s}  {row[3]:.6f}  {row[4]:.6f}  {row[5]:.6f}"
-                  f"  {polygons:3d}/{truth_polygons:<3d}   {seconds:6.2f}", flush=True)
+                  f"  {polygons:3d}/{truth_polygons:<3d}   {openings['modeled']:2d}/{openings['found']:<2d}/{panes:<3d}"
+                  f"  {seconds:6.2f}", flush=True)
     closed = [r for r in rows if r[2]]
     print(f"\nwatertight {len(closed)}/{len(rows)}; over all runs: mean {np.mean([r[3] for r in rows]):.6f}, "
           f"worst max {max(r[4] for r in rows):.6f}, truth-to-model mean {np.mean([r[5] for r in rows]):.6f}; "
           f"polygon count equal to the truth's in {sum(r[6] == r[7] for r in rows)}/{len(rows)}, "
-          f"within 1.2 x in {sum(r[6] <= 1.2 * r[7] for r in rows)}/{len(rows)}; "
+          f"within 1.2 x in {sum(abs(r[6] - r[7]) <= 0.2 * r[7] for r in rows)}/{len(rows)}; "
           f"median {np.median([r[8] for r in rows]):.2f} s")
 
 

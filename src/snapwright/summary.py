@@ -14,14 +14,18 @@ from snapwright.io.pointcloud import PointCloud
 SPACING_SAMPLE = 100_000
 
 
-def mean_spacing(points: np.ndarray, sample: int = SPACING_SAMPLE, seed: int = 0) -> float:
-    """Mean distance from a point to its nearest neighbour (estimated on up to ``sample`` points)."""
+def mean_spacing(points: np.ndarray, sample: int = SPACING_SAMPLE, seed: int = 0,
+                 tree: cKDTree | None = None) -> float:
+    """Mean distance from a point to its nearest neighbour (estimated on up to ``sample`` points).
+
+    ``tree`` is a KD-tree of ``points`` when the caller has one.
+    """
     if len(points) < 2:
         return 0.0
-    tree = cKDTree(points)
+    tree = tree if tree is not None else cKDTree(points)
     rng = np.random.default_rng(seed)
     probe = points if len(points) <= sample else points[rng.choice(len(points), sample, replace=False)]
-    distances, _ = tree.query(probe, k=2)
+    distances, _ = tree.query(probe, k=2, workers=-1)   # each query on its own: results as serial
     return float(distances[:, 1].mean())
 
 

@@ -34,16 +34,30 @@ def estimate_normals(points: np.ndarray, k: int = 16, scale: float = 0.0, chunk:
             support = points
     normals = _pca_normals(support, k, chunk)
     if support is not points:
-        _, nearest = cKDTree(support).query(points, k=1)
-        normals = normals[nearest]
+        normals = normals[_nearest_support(support, points, scale)]
     return _orient(points, normals)
+
+
+def _nearest_support(support: np.ndarray, points: np.ndarray, scale: float) -> np.ndarray:
+    """Index of each point's nearest support point.
+
+    Every voxel keeps one of its points, so the nearest lies within the voxel's diagonal: a
+    search bounded by it visits fewer cells (points it misses by rounding are searched again).
+    """
+    tree = cKDTree(support)
+    reach = np.sqrt(3) * scale * (1 + 1e-6)
+    distance, nearest = tree.query(points, k=1, distance_upper_bound=reach, workers=-1)
+    missed = np.flatnonzero(~np.isfinite(distance))
+    if len(missed):
+        nearest[missed] = tree.query(points[missed], k=1)[1]
+    return nearest
 
 
 def _pca_normals(points: np.ndarray, k: int, chunk: int) -> np.ndarray:
     tree = cKDTree(points)
     normals = np.empty_like(points)
     for start in range(0, len(points), chunk):
-        _, neighbours = tree.query(points[start:start + chunk], k=k)
+        _, neighbours = tree.query(points[start:start + chunk], k=k, workers=-1)
         local = points[neighbours]                                   # (n, k, 3)
         centred = local - local.mean(axis=1, keepdims=True)
         covariance = np.einsum("nki,nkj->nij", centred, centred)

@@ -8,13 +8,16 @@ from __future__ import annotations
 
 import os
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Callable
 
 import numpy as np
 import shapely
+from scipy.spatial import cKDTree
 from shapely.geometry.polygon import orient
+from threadpoolctl import threadpool_limits
 
 from snapwright.errors import SnapwrightError
 from snapwright.summary import mean_spacing
@@ -26,7 +29,8 @@ from snapwright.recon.edges import refine_edges
 from snapwright.recon.normals import estimate_normals
 from snapwright.recon.ransac import RansacSettings, segment_planes
 from snapwright.recon.straighten import StraightenSettings, straighten_ring
-from snapwright.snap import SnapSettings, Weights, snap_polygons
+from snapwright.recon.recesses import model_openings
+from snapwright.snap import SnapSettings, Weights, model_polygons, snap_polygons
 from snapwright.snap.lod1 import lod1_block
 
 
@@ -57,6 +61,7 @@ class ReconstructParams:
     ground_z: float | None = None           # height of the ground face; default where the walls' points end
     snap: bool = True                       # False: stop at the polygon soup
     open_ground: bool = False               # True: leave the unscanned bottom open
+    openings: bool = True                   # False: leave recessed windows and doors out (recon.recesses)
 
     HELP = {
         "normal_neighbours": "neighbours for PCA normals (used when the cloud has none)",
@@ -118,7 +123,8 @@ class Reconstruction:
                 "unclaimed": int(np.sum(self.segments < 0)), "soup_polygons": len(self.soup),
                 "polygons": len(self.polygons), "faces": len(self.mesh.faces),
                 "vertices": int(len(self.mesh.vertices)), "snapped": self.snapping is not None,
-                "snapping": self.snapping, "seconds": self.seconds, "parameters": self.resolved}
+                "snapping": self.snapping, "openings": (self.snapping or {}).get("openings"),
+                "seconds": self.seconds, "parameters": self.resolved}
 
 
 def reconstruct(cloud: PointCloud, debug_dir: str | os.PathLike | None = None,
@@ -128,6 +134,25 @@ def reconstruct(cloud: PointCloud, debug_dir: str | os.PathLike | None = None,
     With ``debug_dir``, pictures of every stage are written there (see :mod:`snapwright.recon.debug`).
     ``progress(stage, fraction)`` is called as the work advances (fraction 0..1).
     """
+    with one_blas_thread():
+        return _reconstruct(cloud, debug_dir, progress, **params)
+
+
+@contextmanager
+def one_blas_thread():
+    """BLAS on one thread while a reconstruction runs, the caller's setting given back after.
+
+    Its products are skinny ((N, 3) by (3, k)), so a second BLAS thread gains little, and on a busy
+    machine each call waits for it to get a core: under load, the phase 1 of eight houses took twice
+    as long with two threads, with identical results. (Where OpenBLAS's setting is global and two
+    server jobs overlap, the one leaving last may leave BLAS on one thread: a slower matrix product
+    elsewhere in the server, never a different result.)
+    """
+    with threadpool_limits(1, user_api="blas"):
+        yield
+
+
+def _reconstruct(cloud: PointCloud, debug_dir, progress, **params) -> Reconstruction:
     report = progress or (lambda stage, fraction: None)
     unknown = set(params) - {f.name for f in fields(ReconstructParams)}
     if unknown:
@@ -147,7 +172,8 @@ def reconstruct(cloud: PointCloud, debug_dir: str | os.PathLike | None = None,
 
     points = cloud.points
     report("normals", 0.0)
-    diagonal, spacing = cloud.diagonal, mean_spacing(points)
+    tree = cKDTree(points)   # one tree for the spacing and RANSAC's neighbourhoods
+    diagonal, spacing = cloud.diagonal, mean_spacing(points, tree=tree)
     normals = cloud.normals
     if normals is None:
         normals = estimate_normals(points, min(settings.normal_neighbours, len(points)),
@@ -162,13 +188,15 @@ def reconstruct(cloud: PointCloud, debug_dir: str | os.PathLike | None = None,
                 "d_max": settings.d_max or max(0.03 * diagonal, 4 * spacing)}
     labels, fitted = segment_planes(points, normals, RansacSettings(
         resolved["epsilon"], resolved["cluster_epsilon"], int(resolved["min_points"]),
-        settings.normal_threshold, seed=settings.seed))
+        settings.normal_threshold, seed=settings.seed), tree=tree)
     lap("segmentation")
 
     centre = points.mean(axis=0)
-    planes = [Plane(*_outward(normal, offset, normals[labels == k], points[labels == k], centre))
-              for k, (normal, offset) in enumerate(fitted)]
-    members = [np.flatnonzero(labels == k) for k in range(len(planes))]
+    # each segment's points in index order, from one sort rather than a scan per segment
+    order = np.argsort(labels, kind="stable")
+    members = np.split(order, np.searchsorted(labels[order], np.arange(len(fitted) + 1)))[1:-1]
+    planes = [Plane(*_outward(normal, offset, normals[index], points[index], centre))
+              for index, (normal, offset) in zip(members, fitted)]
 
     straighten = StraightenSettings(resolved["d_max"], settings.sigma_degrees, settings.lam, settings.mu)
     polygons: list[PlanarPolygon] = []
@@ -198,14 +226,25 @@ def reconstruct(cloud: PointCloud, debug_dir: str | os.PathLike | None = None,
     if settings.snap and polygons:
         report("snapping", 0.6)
         resolved["r_max"] = settings.r_max or max(0.04 * diagonal, 5 * spacing)
+        noise = _noise(points, labels, planes)
         snapped = snap_polygons(
             polygons, SnapSettings(resolved["r_max"], diagonal / LENGTH_UNITS_PER_DIAGONAL,
                                    Weights(settings.lambda_snap, settings.lambda_ref, settings.lambda_perp,
                                            settings.lambda_cur)),
             open_ground=settings.open_ground, ground_z=settings.ground_z, points=points,
-            point_segments=labels, noise=_noise(points, labels, planes))
+            point_segments=labels, noise=noise)
         model, mesh, snapping = snapped.polygons, snapped.mesh, snapped.report
         lap("snapping")
+        if settings.openings and snapping["watertight"] and snapping["closure"] == "snapped":
+            # recessed windows and doors: within the RANSAC band their panes were the walls' points
+            report("openings", 0.9)
+            opened = model_openings(mesh, snapped.soup, points, normals, noise,
+                                    band=resolved["epsilon"] + 3 * noise, rim=spacing)
+            if opened.modeled:
+                mesh, model = opened.mesh, model_polygons(opened.mesh, snapped.soup)
+                snapping["faces"] = len(mesh.faces)
+            snapping["openings"] = opened.report()
+            lap("openings")
     elif settings.snap:
         block = lod1_block(points, resolved["d_max"], settings.ground_z)
         if block is not None:
@@ -292,8 +331,8 @@ def segment_polygons(plane: Plane, points: np.ndarray, segment: int, settings: P
     # outline detail below an eighth of the smallest feature never reaches a polygon
     kept = _thin_2d(raw, settings.straighten.d_max / 8)
     flat = raw[kept]
-    alpha = settings.alpha_factor * mean_spacing(flat)
-    components = alpha_components(flat, alpha, max(3, int(settings.min_points * len(kept) / max(len(raw), 1))))
+    components = alpha_components(flat, settings.alpha_factor,
+                                  max(3, int(settings.min_points * len(kept) / max(len(raw), 1))))
     seconds = time.perf_counter() - start
     made = []
     for shape, _ in components:

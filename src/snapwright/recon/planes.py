@@ -33,6 +33,21 @@ def fit_plane(points: np.ndarray) -> tuple[np.ndarray, float]:
     return normal, float(normal @ centre)
 
 
+def median_last(values: np.ndarray):
+    """``np.median(values, axis=-1)``, exactly, by one partition: numpy's median partitions at the
+    two middle ranks at once, which is several times slower (the lower middle value is the largest
+    of the lower half)."""
+    half = values.shape[-1] // 2
+    part = np.partition(values, half, axis=-1)
+    if values.shape[-1] % 2:
+        return part[..., half]
+    return (part[..., :half].max(axis=-1) + part[..., half]) / 2
+
+
+def median_deviation(residual: np.ndarray) -> float:
+    """Median absolute deviation of (n,) residuals (x 1.4826: the standard deviation of a normal core)."""
+    return median_last(np.abs(residual - median_last(residual)))
+
 
 def lmeds_plane(points: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, float, np.ndarray]:
     """(normal, offset, member mask) of the plane n . x = d best supported by ``points`` (N, 3).
@@ -53,22 +68,24 @@ def lmeds_plane(points: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarra
         return normal, offset, np.ones(len(points), dtype=bool)
     normals, triples = normals[valid] / length[valid, None], triples[valid]
     offsets = np.einsum("ij,ij->i", normals, triples[:, 0])
-    medians = np.median((probe @ normals.T - offsets) ** 2, axis=0)
+    squared = probe @ normals.T
+    squared -= offsets
+    np.square(squared, out=squared)
+    medians = median_last(np.ascontiguousarray(squared.T))   # per candidate, over the probe
     best = int(np.argmin(medians))
     normal, offset = normals[best], offsets[best]
     # robust scale with the small-sample correction of Rousseeuw and Leroy (1987)
     sigma = 1.4826 * (1 + 5 / max(len(probe) - 3, 1)) * np.sqrt(medians[best])
     # noise-free points still scatter by rounding: a floor relative to the extent keeps the band
     # (and the cell test) from judging rounding errors
-    floor = RELATIVE_FLOOR * float(np.ptp(points, axis=0).max())
-    inliers = np.ones(len(points), dtype=bool)
+    floor = RELATIVE_FLOOR * float(max(np.ptp(points[:, k]) for k in range(3)))   # per column: fast
+    inliers = None
     for _ in range(REFITS):
-        inliers = np.abs(points @ normal - offset) <= BAND * max(sigma, floor)
-        if inliers.sum() < 3:
-            break
+        previous, inliers = inliers, np.abs(points @ normal - offset) <= BAND * max(sigma, floor)
+        if inliers.sum() < 3 or (previous is not None and np.array_equal(inliers, previous)):
+            break   # the inliers of the last fit again: every further refit would repeat it
         normal, offset = fit_plane(points[inliers])
-        residual = points[inliers] @ normal - offset
-        sigma = 1.4826 * np.median(np.abs(residual - np.median(residual)))
+        sigma = 1.4826 * median_deviation(points[inliers] @ normal - offset)
     # cells are judged afresh against each refitted plane: judged against a plane that a parallel
     # structure pulled aside, the wall's own cells on the far side look off-plane more often than
     # those on the near side, and dropping them for good would bias the offset
@@ -79,8 +96,7 @@ def lmeds_plane(points: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarra
             break
         fitted = coherent
         normal, offset = fit_plane(points[fitted])
-        residual = points[fitted] @ normal - offset
-        cell_sigma = 1.4826 * np.median(np.abs(residual - np.median(residual)))
+        cell_sigma = 1.4826 * median_deviation(points[fitted] @ normal - offset)
     # the band, not the coherent cells, decides membership: a pane within the noise
     # belongs to its wall's polygon, it only must not tilt or shift the wall's plane
     return normal, offset, np.abs(points @ normal - offset) <= BAND * max(sigma, floor)
@@ -100,18 +116,18 @@ def _coherent(points: np.ndarray, normal: np.ndarray, offset: float, sigma: floa
         return inliers
     u, v = plane_frame(normal)
     local = points[index]
-    flat = np.column_stack([local @ u, local @ v])
-    extent = np.ptp(flat, axis=0)
-    cell = np.sqrt(max(extent[0] * extent[1], 1e-12) * CELL_POINTS / len(index))
-    key = np.floor((flat - flat.min(axis=0)) / cell).astype(np.int64)
-    shape = key.max(axis=0) + 1
+    # each in-plane coordinate on its own: numpy reduces an (n, 2) array along axis 0 far slower
+    along_u, along_v = local @ u, local @ v
+    cell = np.sqrt(max(np.ptp(along_u) * np.ptp(along_v), 1e-12) * CELL_POINTS / len(index))
+    key_u = np.floor((along_u - along_u.min()) / cell).astype(np.int64)
+    key_v = np.floor((along_v - along_v.min()) / cell).astype(np.int64)
+    shape = (int(key_u.max()) + 1, int(key_v.max()) + 1)
     if shape[0] * shape[1] > 4_000_000:
         return inliers
     residual = local @ normal - offset
-    total = np.zeros(shape)
-    count = np.zeros(shape)
-    np.add.at(total, (key[:, 0], key[:, 1]), residual)
-    np.add.at(count, (key[:, 0], key[:, 1]), 1)
+    of_point = key_u * shape[1] + key_v
+    total = np.bincount(of_point, weights=residual, minlength=shape[0] * shape[1]).reshape(shape)
+    count = np.bincount(of_point, minlength=shape[0] * shape[1]).reshape(shape).astype(np.float64)
     with np.errstate(invalid="ignore", divide="ignore"):
         z = np.abs(total / count) * np.sqrt(count) / max(sigma, 1e-12)
     flagged = (z > CELL_Z) & (count >= CELL_POINTS // 2)
@@ -123,7 +139,7 @@ def _coherent(points: np.ndarray, normal: np.ndarray, offset: float, sigma: floa
         return inliers
     # a pane's border cells hold only part of it and stay under the threshold: take them too
     flagged = ndimage.binary_dilation(flagged, structure=np.ones((3, 3), dtype=bool))
-    off_plane = flagged[key[:, 0], key[:, 1]]
+    off_plane = flagged[key_u, key_v]
     result = inliers.copy()
     result[index[off_plane]] = False
     return result

@@ -21,13 +21,14 @@ from scipy import ndimage
 from scipy.spatial import cKDTree
 
 from snapwright.geometry import plane_frame
-from snapwright.recon.planes import fit_plane, lmeds_plane
+from snapwright.recon.planes import fit_plane, lmeds_plane, median_deviation
 
 LOCAL_NEIGHBOURS = 24
 SUBSET_SIZE = 20_000
 BATCH = 64
 POOL_LIMIT = 600
 MAX_FAILURES = 200   # extractions that came out too small before giving up
+SCORE_BLOCK = 1024   # points per block of candidate scoring
 
 
 @dataclass(frozen=True)
@@ -40,19 +41,20 @@ class RansacSettings:
     seed: int = 0
 
 
-def segment_planes(points: np.ndarray, normals: np.ndarray, settings: RansacSettings
-                   ) -> tuple[np.ndarray, list[tuple[np.ndarray, float]]]:
+def segment_planes(points: np.ndarray, normals: np.ndarray, settings: RansacSettings,
+                   tree: cKDTree | None = None) -> tuple[np.ndarray, list[tuple[np.ndarray, float]]]:
     """(N,) segment index per point (-1: unclaimed) and each segment's robust plane (normal, offset).
 
     Every extracted shape is refitted by least median of squares at once; the
     points off that plane (a parallel structure swept in with it) go back to the
-    unclaimed points, where a later shape may claim them.
+    unclaimed points, where a later shape may claim them. ``tree`` is a KD-tree of ``points``
+    when the caller has one.
     """
     rng = np.random.default_rng(settings.seed)
     n = len(points)
     labels = np.full(n, -1, dtype=np.int64)
     remaining = np.ones(n, dtype=bool)
-    tree = cKDTree(points)
+    tree = tree if tree is not None else cKDTree(points)
     pool = np.zeros((0, 4))          # candidate planes (nx, ny, nz, d)
     drawn = 0                        # candidates drawn so far (the stopping rule's T)
     segment = 0
@@ -61,10 +63,13 @@ def segment_planes(points: np.ndarray, normals: np.ndarray, settings: RansacSett
     rescore = True
     while remaining.sum() >= settings.min_points and failures < MAX_FAILURES:
         if rescore:
-            alive = np.flatnonzero(remaining)
-            subset = alive if len(alive) <= SUBSET_SIZE else rng.choice(alive, SUBSET_SIZE, replace=False)
-            scale = len(alive) / len(subset)
-            scores = _score(pool, points[subset], normals[subset], settings) * scale
+            alive = Alive(np.flatnonzero(remaining), points, normals)
+            subset = alive.index
+            if len(subset) > SUBSET_SIZE:
+                subset = rng.choice(alive.index, SUBSET_SIZE, replace=False)
+            subset_points, subset_normals = points[subset], normals[subset]
+            scale = len(alive.index) / len(subset)
+            scores = _score(pool, subset_points, subset_normals, settings) * scale
             keep = np.argsort(-scores)[:POOL_LIMIT]
             pool, scores = pool[keep], scores[keep]
             # candidates pruned from the pool no longer count as drawn
@@ -74,18 +79,18 @@ def segment_planes(points: np.ndarray, normals: np.ndarray, settings: RansacSett
         while True:
             best = float(scores.max()) if len(scores) else 0.0
             target = max(best, settings.min_points)
-            chance = min(0.5 * target / len(alive), 1.0)   # local sampling: the seed on the shape
+            chance = min(0.5 * target / len(alive.index), 1.0)   # local sampling: the seed on the shape
             if drawn and (1 - chance) ** drawn < settings.probability:
                 break
-            fresh = _draw(rng, points, normals, alive, remaining, tree, settings)
+            fresh = _draw(rng, points, normals, alive.index, remaining, tree, settings)
             drawn += BATCH
             if len(fresh):
                 pool = np.vstack([pool, fresh])
-                scores = np.r_[scores, _score(fresh, points[subset], normals[subset], settings) * scale]
+                scores = np.r_[scores, _score(fresh, subset_points, subset_normals, settings) * scale]
         if not len(scores) or scores.max() < settings.min_points:
             break
         index = int(np.argmax(scores))
-        members = _extract(pool[index], points, normals, alive, settings)
+        members = _extract(pool[index], points, alive, settings)
         pool, scores = np.delete(pool, index, axis=0), np.delete(scores, index)
         if len(members) >= settings.min_points:
             members, normal, offset = _robust_members(members, points, normals, alive, settings, rng)
@@ -98,6 +103,20 @@ def segment_planes(points: np.ndarray, normals: np.ndarray, settings: RansacSett
         segment += 1
         rescore = True
     return labels, planes
+
+
+class Alive:
+    """The points no shape has claimed yet, gathered once per extraction: every inlier test of a
+    candidate runs over all of them."""
+
+    def __init__(self, index: np.ndarray, points: np.ndarray, normals: np.ndarray):
+        self.index, self.points, self.normals = index, points[index], normals[index]
+
+    def inliers(self, plane: np.ndarray, settings: RansacSettings, band: float | None = None) -> np.ndarray:
+        """Indices of the points within ``band`` (default epsilon) of the plane whose normals agree."""
+        near = np.flatnonzero(np.abs(self.points @ plane[:3] - plane[3]) < (band or settings.epsilon))
+        agree = np.abs(self.normals[near] @ plane[:3]) >= settings.normal_threshold   # only where near
+        return self.index[near[agree]]
 
 
 def _draw(rng, points, normals, alive, remaining, tree, settings) -> np.ndarray:
@@ -124,23 +143,27 @@ def _draw(rng, points, normals, alive, remaining, tree, settings) -> np.ndarray:
 
 
 def _score(planes: np.ndarray, points: np.ndarray, normals: np.ndarray, settings: RansacSettings) -> np.ndarray:
+    """Per candidate plane, how many of the points lie within epsilon with agreeing normals.
+
+    The points go in blocks, so the (block, candidates) tables stay in the cache.
+    """
+    counts = np.zeros(len(planes), dtype=np.int64)
     if len(planes) == 0:
-        return np.zeros(0)
-    distance = np.abs(points @ planes[:, :3].T - planes[:, 3])
-    agree = np.abs(normals @ planes[:, :3].T) >= settings.normal_threshold
-    return np.count_nonzero((distance < settings.epsilon) & agree, axis=0).astype(np.float64)
+        return counts.astype(np.float64)
+    directions = planes[:, :3].T
+    for start in range(0, len(points), SCORE_BLOCK):
+        distance = points[start:start + SCORE_BLOCK] @ directions
+        distance -= planes[:, 3]
+        near = np.abs(distance, out=distance) < settings.epsilon
+        cosine = normals[start:start + SCORE_BLOCK] @ directions
+        near &= np.abs(cosine, out=cosine) >= settings.normal_threshold
+        counts += near.sum(axis=0)
+    return counts.astype(np.float64)
 
 
-def _inliers(plane: np.ndarray, points, normals, candidates, settings, band: float | None = None) -> np.ndarray:
-    p, q = points[candidates], normals[candidates]
-    near = np.abs(p @ plane[:3] - plane[3]) < (band or settings.epsilon)
-    agree = np.abs(q @ plane[:3]) >= settings.normal_threshold
-    return candidates[near & agree]
-
-
-def _extract(plane, points, normals, alive, settings) -> np.ndarray:
+def _extract(plane, points, alive: Alive, settings) -> np.ndarray:
     """The candidate's inliers, refitted once, reduced to their largest connected component."""
-    members = _inliers(plane, points, normals, alive, settings)
+    members = alive.inliers(plane, settings)
     if len(members) < 3:
         return members
     band = settings.epsilon
@@ -151,9 +174,10 @@ def _extract(plane, points, normals, alive, settings) -> np.ndarray:
         # that the tails of a noisy plane do not come back as parallel segments
         normal, offset = fit_plane(points[members])
         residual = points[members] @ normal - offset
-        band = min(2 * settings.epsilon,
-                   max(settings.epsilon, 3.5 * 1.4826 * np.median(np.abs(residual - np.median(residual)))))
-        members = _inliers(np.r_[normal, offset], points, normals, alive, settings, band)
+        band = min(2 * settings.epsilon, max(settings.epsilon, 3.5 * 1.4826 * median_deviation(residual)))
+        previous, members = members, alive.inliers(np.r_[normal, offset], settings, band)
+        if np.array_equal(members, previous):
+            break   # the refit would give this plane and these members again
     return _largest_component(points[members], normal, settings.cluster_epsilon, members)
 
 
@@ -166,7 +190,7 @@ def _robust_members(members, points, normals, alive, settings, rng):
     decides the members.
     """
     normal, offset = fit_plane(points[members])
-    wide = _inliers(np.r_[normal, offset], points, normals, alive, settings, 3 * settings.epsilon)
+    wide = alive.inliers(np.r_[normal, offset], settings, 3 * settings.epsilon)
     wide = _largest_component(points[wide], normal, settings.cluster_epsilon, wide)
     if len(wide) < settings.min_points:
         return members, normal, offset
@@ -185,16 +209,19 @@ def _largest_component(points, normal, cell, members) -> np.ndarray:
     if len(members) == 0:
         return members
     u, v = plane_frame(normal)
-    grid = np.floor(np.column_stack([points @ u, points @ v]) / cell).astype(np.int64)
-    grid -= grid.min(axis=0)
-    shape = grid.max(axis=0) + 1
+    # the two cell indices apart: numpy reduces an (n, 2) array along axis 0 far slower
+    cell_u = np.floor((points @ u) / cell).astype(np.int64)
+    cell_v = np.floor((points @ v) / cell).astype(np.int64)
+    cell_u -= cell_u.min()
+    cell_v -= cell_v.min()
+    shape = (int(cell_u.max()) + 1, int(cell_v.max()) + 1)
     if shape[0] * shape[1] > 50_000_000:   # absurdly fine cell: fall back to no connectivity test
         return members
     occupied = np.zeros(shape, dtype=bool)
-    occupied[grid[:, 0], grid[:, 1]] = True
+    occupied[cell_u, cell_v] = True
     component, count = ndimage.label(occupied, structure=np.ones((3, 3)))
     if count <= 1:
         return members
-    of_point = component[grid[:, 0], grid[:, 1]]
+    of_point = component[cell_u, cell_v]
     largest = np.argmax(np.bincount(of_point)[1:]) + 1
     return members[of_point == largest]

@@ -192,9 +192,10 @@ def neighbour_pairs(member: np.ndarray, window: np.ndarray) -> np.ndarray:
     p, q = rows, window[rows, cols]
     keep = p != q
     p, q = p[keep], q[keep]
-    directed = set(zip(p.tolist(), q.tolist()))
-    mutual = [(a, b) for a, b in directed if a < b and (b, a) in directed]
-    return np.array(sorted(mutual), dtype=np.int64).reshape(-1, 2)
+    count = len(member)
+    forward, backward = p * count + q, q * count + p   # (p, q) as one integer, and (q, p)
+    mutual = np.unique(forward[(p < q) & np.isin(forward, backward)])
+    return np.column_stack([mutual // count, mutual % count]).astype(np.int64).reshape(-1, 2)
 
 
 def initial_normals(ring: np.ndarray, member: np.ndarray, window: np.ndarray) -> np.ndarray:
@@ -219,11 +220,13 @@ def smooth_normals(normals0: np.ndarray, pairs: np.ndarray, settings: Straighten
     sigma = np.radians(settings.sigma_degrees)
     normals = normals0.copy()
     weights = _weights(normals, pairs, sigma)
+    rows, cols = np.r_[pairs[:, 0], pairs[:, 1]], np.r_[pairs[:, 1], pairs[:, 0]]
+    diagonal = np.arange(count)
     for _ in range(settings.iterations):
-        w = sparse.coo_matrix((np.r_[weights, weights], (np.r_[pairs[:, 0], pairs[:, 1]],
-                                                          np.r_[pairs[:, 1], pairs[:, 0]])), shape=(count, count))
-        laplacian = sparse.diags(np.asarray(w.sum(axis=1)).ravel()) - w
-        system = (laplacian + settings.lam * sparse.identity(count)).tocsc()
+        # L + lambda I, L = D - W the weighted graph Laplacian, assembled in one step
+        degree = np.bincount(rows, weights=np.r_[weights, weights], minlength=count)
+        system = sparse.coo_matrix((np.r_[-weights, -weights, degree + settings.lam],
+                                    (np.r_[rows, diagonal], np.r_[cols, diagonal])), shape=(count, count)).tocsc()
         solved = np.column_stack([spsolve(system, settings.lam * normals0[:, k]) for k in range(2)])
         length = np.linalg.norm(solved, axis=1, keepdims=True)
         normals = np.where(length > 0, solved / np.maximum(length, 1e-300), normals0)

@@ -37,6 +37,7 @@ class SnapResult:
     mesh: PolygonMesh               # welded and closed
     state: SnapState
     report: dict
+    soup: Soup                      # the snapped soup the mesh's ``polygon_i`` objects come from
 
 
 def snap_polygons(polygons: list[PlanarPolygon], settings: SnapSettings, *, open_ground: bool = False,
@@ -96,11 +97,11 @@ def snap_polygons(polygons: list[PlanarPolygon], settings: SnapSettings, *, open
     report.update({"merged_coplanar": merged, "ground_added": closed.ground_added,
                    "walls_extruded": closed.walls_added, "stray_dropped": int(len(stray)),
                    "holes_filled": len(unmatched), "caps_added": closed.caps_added,
-                   "seated_on_faces": closed.seated, "ground_z": closed.ground_z,
+                   "seated_on_faces": closed.seated, "corners_filled": closed.corners_filled, "ground_z": closed.ground_z,
                    "faces": len(closed.mesh.faces), "boundary_edges": boundary,
                    "nonmanifold_edges": nonmanifold, "watertight": boundary == 0 and nonmanifold == 0,
                    "closure": closure, "lod1": closure == "lod1"})
-    return SnapResult(model_polygons(closed.mesh, soup), closed.mesh, state, report)
+    return SnapResult(model_polygons(closed.mesh, soup), closed.mesh, state, report, soup)
 
 
 def _snap_again(polygons: list[PlanarPolygon], settings: SnapSettings, before: SnapState) -> tuple[Soup, SnapState]:

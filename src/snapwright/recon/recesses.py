@@ -1,0 +1,521 @@
+"""Recessed openings (windows, doors) found in the points of a closed model's walls and cut into it.
+
+A pane set back by about the noise level lies inside the RANSAC band, so its wall's segment claims
+its points and phase 1 gives one flat wall (thesis 5.4.1, Figure 5.2: LMedS keeps the facade's
+plane, but the panes stay in its segment). The thesis separates such parallel structures by hand
+(5.6.6, k-means on the distances) and models them as child polygons whose side faces run to the
+parent's plane, with the child's outline cut out of the parent (5.6.5, Hierarchies; the editor's
+``model.ops.connect``). Here the same result is found automatically, per wall polygon:
+
+1. The residual map: the wall's points (and the unclaimed or other segments' points facing its way
+   within the RANSAC band of it, which may be the pane's) binned on a grid in the wall's frame.
+   A cell of n points has a mean residual with standard error sigma / sqrt(n), so a 0.1 m recess
+   stands out at a noise of 0.08 m once a cell holds about 16 points.
+2. Cells more than ``CELL_Z`` standard errors behind the wall's trend (an affine fit to the other
+   cells, so a slightly tilted snapped plane flags nothing) are joined into 4-connected regions;
+   a region is an opening when its pooled mean is beyond the Bonferroni bound for the wall's cell
+   count (``FALSE_OPENINGS`` expected per wall on a flat wall) and it spans two cells each way.
+3. Its outline is a rectangle along the wall's frame (u is horizontal on a wall, v runs up it: the
+   axes of facade openings), its four edges placed by least squares on the points: a step of the
+   region's depth blurred by the noise (which moves points along the wall as much as off it), and
+   the points of the reveal facing into the opening, which lie on the edge: both are terms of one
+   sum of squares, so edges are not quantized to cells and do not drift inwards where the reveals
+   hide the pane's rim from the scanner. The depth is the mean residual of the points inside. Edges that
+   line up (a storey's sills and heads, windows above one another, one width per window type) are
+   placed together where a likelihood ratio test accepts it (:func:`align_edges`).
+4. Each opening becomes a hole loop in its wall (all of a wall's holes in one triangulation, as
+   ``snap.close._open_face_under`` cuts a chimney's loop into its roof), four reveals from the
+   hole's edges to the pane and the pane, on the wall's vertices by index, so the closed model
+   stays closed. Panes reaching down near the wall's bottom are doors (the export's rule,
+   ``DOOR_BAND``), the others windows.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import shapely
+from scipy import ndimage
+from scipy.special import ndtr
+from scipy.stats import chi2, norm
+
+from snapwright.export.semantics import DOOR_BAND, ROOF_SINE
+from snapwright.geometry import closed_by_index, convex_pieces, drop_cyclic_repeats, signed_area
+from snapwright.io.mesh import PolygonMesh
+from snapwright.model import Plane
+from snapwright.recon.planes import CELL_POINTS, CELL_Z, fit_plane
+from snapwright.snap.close import boundary_loops
+from snapwright.snap.soup import Soup
+
+FALSE_OPENINGS = 0.01     # expected false openings on a flat wall of pure noise (the Bonferroni level)
+FACING = np.cos(np.radians(25.0))   # points whose normal is within this of the wall's may be a pane's
+TREND_ROUNDS = 3          # affine trend refitted without the flagged cells
+EDGE_ROUNDS = 2           # edges and depth re-estimated in turn
+ALIGN_LEVEL = 0.01        # the test level at which edges that line up are placed together
+
+
+@dataclass
+class Edge:
+    """One side of a recess's rectangle and the points that place it: their coordinates across
+    the edge (in the wall's frame), their offsets off the wall, the pane's depth, which way is in."""
+
+    across: np.ndarray
+    offset: np.ndarray
+    depth: float
+    inward: float          # +1: the inside lies towards larger coordinates
+    sigma: float
+    position: float = 0.0
+    reveal: np.ndarray = field(default_factory=lambda: np.zeros(0))   # across coordinates of its reveal's points
+
+    def cost(self, trials: np.ndarray) -> np.ndarray:
+        """Sum of squares with the edge at each of ``trials``: the offsets from the blurred step,
+        and the reveal's points from the edge (they lie on it, scattered by the same noise)."""
+        inside = (self.across[None, :] - trials[:, None]) * self.inward / self.sigma
+        step = ((self.offset[None, :] + self.depth * ndtr(inside)) ** 2).sum(axis=1)
+        return step + ((self.reveal[None, :] - trials[:, None]) ** 2).sum(axis=1)
+
+
+@dataclass
+class Recess:
+    """A rectangular opening in a wall's frame: box [[u0, v0], [u1, v1]], the pane's depth behind
+    the wall (negative: in front of it), its four edges by (axis, side)."""
+
+    box: np.ndarray
+    depth: float
+    edges: dict
+    own_box: np.ndarray      # the box by its own points alone, before :func:`align_edges`
+
+    @property
+    def corners(self) -> np.ndarray:
+        """(4, 2) counter-clockwise."""
+        return _corners(self.box)
+
+
+def _corners(box: np.ndarray) -> np.ndarray:
+    (u0, v0), (u1, v1) = box
+    return np.array([[u0, v0], [u1, v0], [u1, v1], [u0, v1]])
+
+
+def find_recesses(plane: Plane, points: np.ndarray, sigma: float, reveals: tuple | None = None) -> list[Recess]:
+    """The recessed and protruding rectangles in (N, 3) ``points`` near ``plane`` (a wall's
+    candidates, see :func:`wall_candidates`) at noise ``sigma``.
+
+    ``reveals``, (M, 3) points and their (M, 3) normals across the wall (:func:`reveal_candidates`),
+    may be the reveals' points: those facing into an opening help to place its edges.
+    """
+    if len(points) < 4 * CELL_POINTS or not sigma > 0:
+        return []
+    sides = None
+    if reveals is not None and len(reveals[0]):
+        sides = (plane.to_2d(reveals[0]), np.column_stack([reveals[1] @ plane.u, reveals[1] @ plane.v]),
+                 reveals[0] @ plane.normal - plane.offset)
+    flat = plane.to_2d(points)
+    residual = points @ plane.normal - plane.offset
+    low = flat.min(axis=0)
+    extent = np.ptp(flat, axis=0)
+    # cells of CELL_POINTS points on average: the candidates' bounding box over-counts empty area
+    # (gables, cut corners), which only makes cells fuller
+    cell = float(np.sqrt(max(extent[0] * extent[1], 1e-12) * CELL_POINTS / len(points)))
+    key = np.floor((flat - low) / cell).astype(np.int64)
+    shape = tuple(key.max(axis=0) + 1)
+    count = np.zeros(shape)
+    np.add.at(count, (key[:, 0], key[:, 1]), 1)
+    filled = count >= CELL_POINTS // 2
+    cells = int(filled.sum())
+    if cells < 4:
+        return []
+    pooled_bound = norm.isf(FALSE_OPENINGS / (2 * cells))
+    flagged = np.zeros(shape, dtype=bool)
+    for _ in range(TREND_ROUNDS):
+        keep = ~flagged[key[:, 0], key[:, 1]]
+        trend = _affine(flat[keep], residual[keep])
+        offset = residual - _apply(trend, flat)
+        total = np.zeros(shape)
+        np.add.at(total, (key[:, 0], key[:, 1]), offset)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            z = np.where(filled, total / np.maximum(count, 1) * np.sqrt(count) / sigma, 0.0)
+        now = filled & (np.abs(z) > CELL_Z)
+        if np.array_equal(now, flagged):
+            break
+        flagged = now
+    found = []
+    for sign in (-1.0, 1.0):
+        regions, number = ndimage.label(filled & (sign * z > CELL_Z))
+        boxes = []
+        for region in range(1, number + 1):
+            mask = regions == region
+            rows, cols = np.nonzero(mask)
+            if np.ptp(rows) < 1 or np.ptp(cols) < 1:
+                continue   # narrower than two cells: its edges cannot be placed
+            members = mask[key[:, 0], key[:, 1]]
+            if sign * offset[members].mean() * np.sqrt(members.sum()) / sigma >= pooled_bound:
+                boxes.append(np.array([[rows.min(), cols.min()], [rows.max() + 1, cols.max() + 1]]))
+        for box in _merged(boxes):
+            inside = np.all((key >= box[0]) & (key < box[1]), axis=1)
+            recess = _fitted(box * cell + low, flat, offset, -sign * abs(offset[inside].mean()), cell, sigma,
+                             sides if sign < 0 else None)
+            if recess is not None:
+                found.append(recess)
+    return found
+
+
+def _merged(boxes: list[np.ndarray]) -> list[np.ndarray]:
+    """Cell boxes that overlap or touch united: one opening whose cells noise split in two."""
+    boxes = list(boxes)
+    merged = True
+    while merged:
+        merged = False
+        for i in range(len(boxes)):
+            for j in range(i + 1, len(boxes)):
+                if np.all(boxes[i][0] <= boxes[j][1]) and np.all(boxes[j][0] <= boxes[i][1]):
+                    boxes[i] = np.array([np.minimum(boxes[i][0], boxes[j][0]), np.maximum(boxes[i][1], boxes[j][1])])
+                    del boxes[j]
+                    merged = True
+                    break
+            if merged:
+                break
+    return boxes
+
+
+def _affine(flat: np.ndarray, values: np.ndarray) -> np.ndarray:
+    design = np.column_stack([np.ones(len(flat)), flat])
+    return np.linalg.lstsq(design, values, rcond=None)[0]
+
+
+def _apply(coefficients: np.ndarray, flat: np.ndarray) -> np.ndarray:
+    return coefficients[0] + flat @ coefficients[1:]
+
+
+def _fitted(box: np.ndarray, flat: np.ndarray, offset: np.ndarray, depth: float, cell: float,
+            sigma: float, sides: tuple | None) -> Recess | None:
+    """The rectangle ``box`` [[u0, v0], [u1, v1]] with each edge moved to its best step position
+    and the depth (positive behind) from the points inside, or None when it collapses."""
+    box = box.astype(np.float64).copy()
+    edges = {}
+    for _ in range(EDGE_ROUNDS):
+        # the points an edge can reach in this round: within two moves of 1.5 cells of the box
+        near = np.flatnonzero(np.all((flat > box[0] - 3 * cell) & (flat < box[1] + 3 * cell), axis=1))
+        for axis in (0, 1):
+            for side in (0, 1):
+                edges[axis, side] = _edge(box, flat[near], offset[near], depth, axis, side, cell, sigma, sides)
+                box[side, axis] = edges[axis, side].position
+            if box[1, axis] - box[0, axis] < cell:
+                return None
+        # the depth from the points clear of the blurred edges
+        inside = near[np.all((flat[near] > box[0] + 2 * sigma) & (flat[near] < box[1] - 2 * sigma), axis=1)]
+        if len(inside) < CELL_POINTS:
+            return None
+        depth = -float(offset[inside].mean())
+    for edge in edges.values():
+        edge.depth = depth
+    return Recess(box, depth, edges, box.copy())
+
+
+def _edge(box: np.ndarray, flat: np.ndarray, offset: np.ndarray, depth: float, axis: int, side: int,
+          cell: float, sigma: float, sides: tuple | None) -> Edge:
+    """One edge of ``box`` (``axis`` 0: u, 1: v; ``side`` 0: low end) placed by least squares.
+
+    Points within 1.5 cells of the edge (and away from the corners along it) lie on the wall
+    (expected offset 0) or on the pane (expected -depth); the noise moves them across the edge as
+    much as off the plane (it is isotropic), so the expected offset across the edge is the step
+    blurred by a Gaussian of ``sigma`` (:meth:`Edge.cost`).
+    """
+    along = 1 - axis
+    reach = 1.5 * cell
+    middle = (box[0, axis] + box[1, axis]) / 2
+    start, end = box[0, along] + cell / 2, box[1, along] - cell / 2
+    position = box[side, axis]
+    lo, hi = (position - reach, min(position + reach, middle)) if side == 0 else \
+        (max(position - reach, middle), position + reach)
+    near = (flat[:, along] > start) & (flat[:, along] < end) & (flat[:, axis] > lo) & (flat[:, axis] < hi)
+    edge = Edge(flat[near, axis], offset[near], depth, 1.0 if side == 0 else -1.0, sigma, position)
+    if sides is not None:
+        # the reveal's points: facing into the opening, between the wall and the pane
+        where, facing, height = sides
+        on = ((facing[:, axis] * edge.inward >= FACING) & (where[:, along] > start) & (where[:, along] < end) &
+              (np.abs(where[:, axis] - position) < reach) & (height > -depth - 3 * sigma) & (height < 3 * sigma))
+        edge.reveal = where[on, axis]
+    if near.sum() >= CELL_POINTS:
+        edge.position = _best(edge.cost, np.arange(position - reach, position + reach + sigma / 16, sigma / 8))
+    return edge
+
+
+def _best(cost, trials: np.ndarray) -> float:
+    """The minimum of ``cost`` over the evenly spaced ``trials``, refined by a parabola."""
+    values = cost(trials)
+    best = int(np.argmin(values))
+    position = float(trials[best])
+    if 0 < best < len(trials) - 1:
+        left, mid, right = values[best - 1:best + 2]
+        curvature = left - 2 * mid + right
+        if curvature > 0:
+            position += 0.5 * (left - right) / curvature * float(trials[1] - trials[0])
+    return position
+
+
+def align_edges(walls: list[tuple[Plane, list[Recess]]], sigma: float) -> int:
+    """Edges of openings that line up are placed together; the number of edges moved.
+
+    Facades repeat their openings: a storey's windows share sill and head heights on every wall,
+    and windows above one another share their sides (the thesis leaves such repetitions to future
+    work, 5.8.1). Edges of one kind (bottom, top; left and right within a wall) whose positions
+    chain within 4 sigma are one candidate line; the joint least-squares position (the sum of their
+    sum-of-squares curves) replaces their own when the likelihood ratio test accepts it: the rise
+    of the sum of squares over each edge at its own best, in units of sigma squared, is a chi
+    square with one degree of freedom per extra edge, tested at ``ALIGN_LEVEL``.
+    """
+    moved = 0
+    kinds: dict[tuple, list] = {}
+    for number, (plane, recesses) in enumerate(walls):
+        for recess in recesses:
+            for (axis, side), edge in recess.edges.items():
+                if axis == 1:   # sill or head: the wall's v runs up it (u is horizontal), heights compare across walls
+                    to_local = (lambda z, p=plane: (z - p.origin[2]) / p.v[2])
+                    world = plane.origin[2] + edge.position * plane.v[2]
+                    key = (axis, side)
+                else:
+                    to_local, world, key = (lambda x: x), edge.position, (axis, side, number)
+                kinds.setdefault(key, []).append((world, to_local, edge, recess, axis, side))
+    for members in kinds.values():
+        # openings of one type only: their size across the edge alike within 4 sigma
+        for alike in _chains(members, lambda m: np.ptp(m[3].box[:, m[4]]), 4 * sigma):
+            for line in _chains(alike, lambda m: m[0], 4 * sigma):
+                moved += _joint(line, sigma)
+    everything = [recess for _, recesses in walls for recess in recesses]
+    for recesses in _chains(everything, lambda r: np.ptp(r.box[:, 0]), 4 * sigma):
+        moved += _common_width(recesses, sigma)
+    return moved
+
+
+def _chains(items: list, value, gap: float) -> list[list]:
+    """``items`` sorted by ``value`` and cut where consecutive values differ by more than ``gap``."""
+    items = sorted(items, key=value)
+    chains = []
+    for item in items:
+        if chains and value(item) - value(chains[-1][-1]) <= gap:
+            chains[-1].append(item)
+        else:
+            chains.append([item])
+    return chains
+
+
+def _common_width(recesses: list[Recess], sigma: float) -> int:
+    """One width for openings of one type, each keeping its own centre (the same likelihood ratio
+    test as :func:`_joint`); the number of edges moved."""
+    if len(recesses) < 2:
+        return 0
+    step = sigma / 8
+    shifts = np.arange(-32, 33) * step          # the left edge within 4 sigma of its own place
+    widths = [np.ptp(r.box[:, 0]) for r in recesses]
+    trials = np.arange(min(widths) - 2 * sigma, max(widths) + 2 * sigma + step / 2, step)
+    totals, lefts = np.zeros(len(trials)), []
+    lattice = np.arange(len(shifts))[:, None] + np.arange(len(trials))[None, :]
+    for recess in recesses:
+        left = recess.box[0, 0] + shifts
+        # left i and width j put the right edge at left[0] + trials[0] + (i + j) step: one lattice
+        right = recess.edges[0, 1].cost(left[0] + trials[0] + np.arange(len(shifts) + len(trials) - 1) * step)
+        both = recess.edges[0, 0].cost(left)[:, None] + right[lattice]
+        best = both.argmin(axis=0)              # per width, the best left edge
+        totals += both[best, np.arange(len(trials))]
+        lefts.append(left[best])
+    chosen = int(np.argmin(totals))
+    own = sum(float(r.edges[0, 0].cost(r.box[:1, 0])[0] + r.edges[0, 1].cost(r.box[1:, 0])[0]) for r in recesses)
+    if (totals[chosen] - own) / sigma ** 2 > chi2.isf(ALIGN_LEVEL, len(recesses) - 1):
+        return 0
+    for recess, left in zip(recesses, lefts):
+        recess.box[:, 0] = left[chosen], left[chosen] + trials[chosen]
+        recess.edges[0, 0].position, recess.edges[0, 1].position = recess.box[:, 0]
+    return 2 * len(recesses)
+
+
+def _joint(members: list, sigma: float) -> int:
+    """One position for the edges of a candidate line where the test accepts it; edges moved."""
+    if len(members) < 2:
+        return 0
+    reach = 4 * sigma
+    trials = np.arange(members[0][0] - reach, members[-1][0] + reach + sigma / 16, sigma / 8)
+
+    def total(world: np.ndarray) -> np.ndarray:
+        return sum(edge.cost(to_local(world)) for _, to_local, edge, _, _, _ in members)
+
+    common = _best(total, trials)
+    own = sum(float(edge.cost(np.array([edge.position]))[0]) for _, _, edge, _, _, _ in members)
+    if (float(total(np.array([common]))[0]) - own) / sigma ** 2 > chi2.isf(ALIGN_LEVEL, len(members) - 1):
+        return 0
+    for _, to_local, edge, recess, axis, side in members:
+        edge.position = float(to_local(np.array([common]))[0])
+        recess.box[side, axis] = edge.position
+    return len(members)
+
+
+@dataclass
+class Openings:
+    """The model with its openings cut in, and how many were found, modeled and skipped."""
+
+    mesh: PolygonMesh
+    found: int = 0
+    modeled: int = 0
+    skipped: int = 0       # found but not modeled: protruding, too near the wall's outline, overlapping
+    aligned_edges: int = 0    # edges placed together with others in line (:func:`align_edges`)
+
+    def report(self) -> dict:
+        return {"found": self.found, "modeled": self.modeled, "skipped": self.skipped,
+                "aligned_edges": self.aligned_edges}
+
+
+def model_openings(mesh: PolygonMesh, soup: Soup, points: np.ndarray, normals: np.ndarray | None,
+                   sigma: float, band: float, rim: float) -> Openings:
+    """``mesh`` (closed, welded; its objects ``polygon_i`` are ``soup``'s polygons) with the
+    recessed openings of its walls modeled: a hole in the wall, four reveals and the pane.
+
+    ``sigma`` is the points' noise, ``band`` how far from a wall a pane's points may lie (the
+    RANSAC band: a deeper pane is a segment of its own), ``rim`` the narrowest wall left round an
+    opening (an opening nearer the outline is skipped: cutting it would split the wall's edge).
+    """
+    walls = []
+    for name in dict.fromkeys(mesh.objects):
+        if not name.startswith("polygon_"):
+            continue
+        facing = soup.normals()[int(name.split("_")[1])]
+        if abs(facing[2]) > ROOF_SINE:
+            continue   # walls only: roof windows sit flush with or above their roof
+        own = [f for f, o in zip(mesh.faces, mesh.objects) if o == name]
+        # the plane of the wall's welded corners (welding averages them off the snapped plane by a
+        # little): the hole's corners lie on it as flat as the wall's own
+        wall = mesh.vertices[np.unique(np.concatenate(own))]
+        normal, offset = fit_plane(wall)
+        plane = Plane(normal, offset) if normal @ facing > 0 else Plane(-normal, -offset)
+        outline = shapely.union_all([shapely.Polygon(plane.to_2d(mesh.vertices[f])) for f in own])
+        candidates = wall_candidates(plane, outline, points, normals, sigma, band)
+        reveals = None
+        if normals is not None:
+            across = reveal_candidates(plane, outline, points, normals, sigma, band)
+            reveals = (points[across], normals[across])
+        walls.append((name, plane, outline, wall, find_recesses(plane, points[candidates], sigma, reveals)))
+    aligned = align_edges([(plane, recesses) for _, plane, _, _, recesses in walls], sigma)
+    result = Openings(mesh, found=sum(len(w[-1]) for w in walls), aligned_edges=aligned)
+    vertices = mesh.vertices
+    faces, groups, objects = list(mesh.faces), list(mesh.groups), list(mesh.objects)
+    for name, plane, outline, wall, recesses in walls:
+        bottom = float(wall[:, 2].min())
+        inner = outline.buffer(-rim)
+        # per opening, its boxes to try: the aligned one, then that of its own points (edges run in
+        # line with another hole's may not triangulate cleanly), each clear of the wall's outline
+        choices = [[c for c in (r.corners, _corners(r.own_box)) if inner.contains(shapely.Polygon(c))]
+                   if r.depth > 0 else [] for r in recesses]
+        todo = [(choice, r.depth) for choice, r in zip(choices, recesses) if choice]
+        result.skipped += len(recesses) - len(todo)   # standing out of the wall, or too near its outline
+        model = (vertices, faces, groups, objects)
+        # all at once (one triangulation of the wall), the own boxes at once, else one by one
+        for boxes in ([(c[0], d) for c, d in todo], [(c[-1], d) for c, d in todo]):
+            cut = _with_openings(model, name, plane, boxes, bottom, result.modeled) if boxes else None
+            if cut is not None:
+                model, added = cut, len(boxes)
+                break
+        else:
+            added = 0
+            for choice, depth in todo:
+                for corners in choice:
+                    cut = _with_openings(model, name, plane, [(corners, depth)], bottom, result.modeled + added)
+                    if cut is not None:
+                        model, added = cut, added + 1
+                        break
+        vertices, faces, groups, objects = model
+        result.modeled += added
+        result.skipped += len(todo) - added          # overlapping another opening, or not cut cleanly
+    if result.modeled:
+        result.mesh = PolygonMesh(vertices, faces, groups, objects)
+    return result
+
+
+def _with_openings(model: tuple, name: str, plane: Plane, openings: list[tuple[np.ndarray, float]], bottom: float,
+                   number: int) -> tuple | None:
+    """(vertices, faces, groups, objects) with ``openings`` (corners in ``plane``'s frame, depth)
+    cut into the wall object ``name``: holes, four reveals each, panes; None unless the result is
+    closed by index with proper faces.
+
+    Like ``snap.close._open_face_under`` (a chimney's loop cut into the face under it), but with
+    the wall known and all its holes in one triangulation.
+    """
+    vertices, faces, groups, objects = model
+    own = [f for f, o in zip(faces, objects) if o == name]
+    rings = boundary_loops(PolygonMesh(vertices, own))     # each as the wall runs it
+    exterior = max(rings, key=lambda r: abs(signed_area(plane.to_2d(vertices[r]))))
+    region = shapely.Polygon(plane.to_2d(vertices[exterior]),
+                             [plane.to_2d(vertices[r]) for r in rings if r is not exterior])
+    if signed_area(plane.to_2d(vertices[exterior])) <= 0 or not region.is_valid:
+        return None
+    loops, taken = [], shapely.Polygon()
+    for corners, depth in openings:
+        hole = shapely.Polygon(corners)
+        if not region.contains_properly(hole) or hole.intersects(taken):
+            return None
+        taken = taken.union(hole)
+        rim_3d = plane.to_3d(corners)
+        loops.append(np.arange(len(vertices), len(vertices) + 4))
+        vertices = np.concatenate([vertices, rim_3d, rim_3d - depth * plane.normal])
+    ids = np.concatenate([exterior, *[r for r in rings if r is not exterior], *[loop[::-1] for loop in loops]])
+    ends = np.cumsum([len(exterior), *[len(r) for r in rings if r is not exterior], *[4] * len(loops)]).tolist()
+    flat = plane.to_2d(vertices)
+    pieces = []
+    for piece in convex_pieces(flat[ids], ends):
+        # ear clipping between hole edges in line (aligned sills) leaves zero-length sides and
+        # zero-area slivers: the sides go, the slivers go, what is left must be proper faces
+        ring = np.asarray(drop_cyclic_repeats(ids[piece].tolist()), dtype=np.int64)
+        area = signed_area(flat[ring]) if len(ring) >= 3 else 0.0
+        if area != 0:
+            pieces.append(ring if area > 0 else ring[::-1])
+    if any(len(set(p.tolist())) < len(p) for p in pieces):
+        return None
+    keep = [k for k, o in enumerate(objects) if o != name]
+    group = groups[objects.index(name)]
+    faces = [faces[k] for k in keep] + pieces
+    groups = [groups[k] for k in keep] + [group] * len(pieces)
+    objects = [objects[k] for k in keep] + [name] * len(pieces)
+    for offset, loop in enumerate(loops):
+        heights = vertices[loop, 2]
+        label = "door" if heights.min() - bottom <= DOOR_BAND * np.ptp(heights) else "window"
+        ring = loop[::-1]        # the wall runs round the hole this way
+        for j in range(4):
+            a, b = ring[j], ring[(j + 1) % 4]
+            faces.append(np.array([b, a, a + 4, b + 4]))
+            groups.append("wall")
+            objects.append(f"reveal_{number + offset}_{j}")
+        faces.append(loop + 4)
+        groups.append(label)
+        objects.append(f"{label}_{number + offset}")
+    if not closed_by_index(PolygonMesh(vertices, faces, groups, objects)):
+        return None
+    return vertices, faces, groups, objects
+
+
+def wall_candidates(plane: Plane, outline: shapely.Geometry, points: np.ndarray, normals: np.ndarray | None,
+                    sigma: float, band: float) -> np.ndarray:
+    """Indices of the points that may be the wall's or a pane's in it: within ``band`` of the
+    plane, facing its way, over the wall's outline. Without normals the outline is taken less
+    3 sigma: the neighbouring walls' points scatter that far across the corner lines (with them,
+    their normals tell those points apart, and a door's sill near the wall's foot keeps the wall
+    points below it)."""
+    residual = points @ plane.normal - plane.offset
+    near = np.abs(residual) <= band
+    if normals is not None:
+        near &= normals @ plane.normal >= FACING
+    return _over(outline if normals is not None else outline.buffer(-3 * sigma), plane, points, np.flatnonzero(near))
+
+
+def reveal_candidates(plane: Plane, outline: shapely.Geometry, points: np.ndarray, normals: np.ndarray,
+                      sigma: float, band: float) -> np.ndarray:
+    """Indices of the points that may be an opening's reveals: behind the wall within ``band``,
+    facing across it, over its outline."""
+    residual = points @ plane.normal - plane.offset
+    across = (residual >= -band) & (residual <= 3 * sigma) & (np.abs(normals @ plane.normal) <= np.sqrt(1 - FACING ** 2))
+    return _over(outline, plane, points, np.flatnonzero(across))
+
+
+def _over(region: shapely.Geometry, plane: Plane, points: np.ndarray, index: np.ndarray) -> np.ndarray:
+    """The ``index`` entries whose points lie over ``region`` of ``plane``."""
+    if region.is_empty:
+        return index[:0]
+    flat = plane.to_2d(points[index])
+    return index[shapely.contains_xy(region, flat[:, 0], flat[:, 1])]
