@@ -115,7 +115,7 @@ def _reconstruct(args: argparse.Namespace) -> None:
     params = {name: getattr(args, name) for name in ReconstructParams.HELP if getattr(args, name) is not None}
     cloud = read_cloud(args.input, voxel=args.voxel, progress=True)
     result = reconstruct(cloud, debug_dir=args.debug_dir, snap=not args.no_snap, open_ground=args.open_ground,
-                         **params)
+                         openings=not args.no_openings, **params)
     if not result.mesh.faces:
         raise SnapwrightError("no planar polygon was found; check the scale parameters with --debug-dir", args.input)
     write_mesh(result.mesh, args.output)
@@ -404,6 +404,9 @@ def build_parser() -> argparse.ArgumentParser:
                        help="write the coarse polygon soup, unsnapped and open")
     recon.add_argument("--open-ground", action="store_true",
                        help="do not close the unscanned bottom with a ground face")
+    recon.add_argument("--no-openings", action="store_true",
+                       help="leave recessed windows and doors out of the walls (found otherwise where the "
+                       "walls' points sit significantly behind their planes)")
     recon.add_argument("--report", help="write a JSON report: counts and seconds per stage")
     recon.add_argument("--debug-dir", help="write pictures of each stage into this folder: segments, each "
                        "segment's outline and polygon, and the snapped model with its open edges in red")

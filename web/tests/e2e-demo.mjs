@@ -99,8 +99,12 @@ async function main() {
     // delete the wall: its points are a segment with no polygon, in front of everything there
     await click(await screenOf(centroid(wall.vertices3d)));
     await press("Delete");
-    await expectServer("the wall is deleted and the model open", (m, h) =>
-      lastOp(h) === "delete_polygon" && !m.closed && m.polygons.length === count - 1);
+    // its windows and doors (children, and their reveals) go with it
+    const byId = new Map(start.polygons.map((p) => [p.id, p]));
+    const under = (p) => p.parent != null && (p.parent === wall.id || under(byId.get(p.parent)));
+    const hosted = start.polygons.filter(under).length;
+    await expectServer("the wall is deleted with its openings and the model open", (m, h) =>
+      lastOp(h) === "delete_polygon" && !m.closed && m.polygons.length === count - 1 - hosted);
     const spot = await screenOf(centroid(wall.vertices3d));
     if ((await hook("segmentAt", spot.x, spot.y)) !== wall.segment) throw new Error("the wall's points are not pickable");
     await click(spot);
@@ -115,7 +119,7 @@ async function main() {
     }
     await press("Enter");
     const sketched = await expectServer("the sketched wall closed the model again", (m, h) =>
-      lastOp(h) === "sketch_polygon" && m.closed && m.polygons.length === count);
+      lastOp(h) === "sketch_polygon" && m.closed && m.polygons.length === count - hosted);
     const newWall = sketched.polygons.find((p) => !start.polygons.some((q) => q.id === p.id));
     await screenshot(page, "demo-5-resketched");
 
@@ -138,10 +142,10 @@ async function main() {
     const house = centroid(start.polygons.flatMap((p) => p.vertices3d));
     const away = Math.sign(normal.reduce((s, x, i) => s + x * (middle[i] - house[i]), 0)) || 1;
     await click(await screenOf(edgeMiddle.map((c, i) => c + 1.5 * away * normal[i])));
-    await expectServer("the hinged plane has its polygon", (m, h) => lastOp(h) === "sketch_plane" && m.polygons.length === count + 1);
+    await expectServer("the hinged plane has its polygon", (m, h) => lastOp(h) === "sketch_plane" && m.polygons.length === count - hosted + 1);
     await screenshot(page, "demo-6-hinged");
     await press("Control+z");
-    await expectServer("undo removed the hinged plane", (m) => m.polygons.length === count && m.closed);
+    await expectServer("undo removed the hinged plane", (m) => m.polygons.length === count - hosted && m.closed);
 
     // flip: onto a roof's plane it moves; onto a perpendicular wall's it is refused with a reason
     const visible = [];

@@ -167,13 +167,15 @@ def new_plane(change: Change, normal: np.ndarray, offset: float, segment: int = 
     return pid
 
 
-def remove_polygon(change: Change, pid: int) -> None:
-    """The polygon, its side faces (with their textures), and its children's link to it."""
+def remove_polygon(change: Change, pid: int, with_children: bool = False) -> None:
+    """The polygon, its side faces (with their textures), and its children's link to it, or with
+    ``with_children`` the children too (with theirs)."""
     model = change.model
     for other, record in list(model.polygons.items()):
-        if record["side_of"] == pid:
-            change.put("polygon", other, None)
-            _drop_texture(change, other)
+        if other not in model.polygons:
+            continue   # a child's side face, already gone with it
+        if record["side_of"] == pid or (with_children and record["parent"] == pid):
+            remove_polygon(change, other, with_children)
         elif record["parent"] == pid:
             change.put("polygon", other, {**record, "parent": None})
     change.put("polygon", pid, None)
@@ -270,8 +272,9 @@ def remove_vertex(change: Change, args: dict, context: EditContext) -> set:
 
 @operation
 def delete_polygon(change: Change, args: dict, context: EditContext) -> set:
-    """Delete a polygon (and the side faces extruded from it)."""
-    remove_polygon(change, _polygon(change.model, args))
+    """Delete a polygon with the side faces extruded from it and its children: a window without
+    the hole it sat in is no part of the building (undo brings them back)."""
+    remove_polygon(change, _polygon(change.model, args), with_children=True)
     return set()
 
 

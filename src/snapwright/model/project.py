@@ -23,6 +23,7 @@ from snapwright.model.adjacency import ModelSoup, closed, closes, coincident_mat
 from snapwright.model import PlanarPolygon
 from snapwright.model.model import Change, Model, apply_diff
 from snapwright.model.ops import OPERATIONS, EditContext, EditError, check_polygons, new_plane, new_polygon
+from snapwright.model.openings import opening_hierarchy
 from snapwright.model.store import Store
 from snapwright.snap.close import weld_soup
 from snapwright.snap.snapping import search_and_prune
@@ -367,11 +368,17 @@ def _initial_model(segment_planes: list, polygons: list[PlanarPolygon], r_max: f
                                   "points": 0})
         new_plane(change, plane.normal, plane.offset, k)
     change.put("state", "counters", {**model.state["counters"], "segment": len(segment_planes)})
+    ids = []
     for polygon in polygons:
         plane_id = new_plane(change, polygon.plane.normal, polygon.plane.offset, polygon.segment)
         rings = [np.asarray(polygon.exterior).tolist()] + [np.asarray(h).tolist() for h in polygon.holes]
-        new_polygon(change, plane_id, rings, segment=polygon.segment,
-                    label=polygon.label if polygon.label in LABELS else "")
+        ids.append(new_polygon(change, plane_id, rings, segment=polygon.segment,
+                               label=polygon.label if polygon.label in LABELS else ""))
+    # openings cut into walls become the hierarchy the editor's connect makes: pane and reveals
+    for index, (parent, side_of) in enumerate(zip(*opening_hierarchy(polygons))):
+        if parent is not None:
+            change.put("polygon", ids[index], {**model.polygons[ids[index]], "parent": ids[parent],
+                                               "side_of": None if side_of is None else ids[side_of]})
     view = ModelSoup.of(model)
     # corners that already meet (a welded, closed model) keep meeting; the search adds what is near
     matches = coincident_matches(view.soup, COINCIDENT * r_max)
