@@ -117,3 +117,11 @@ def test_a_gable_house_with_details_gets_its_windows_as_window_polygons():
     for window in windows:
         assert max(abs(window.plane.normal @ wall.plane.normal) for wall in walls) > 1 - 1e-6
     assert sum(len(wall.holes) for wall in walls) == result.report()["openings"]["modeled"]
+
+
+def test_a_noise_free_scan_finds_no_openings_and_does_not_fail():
+    # the measured noise is ~0 there: the edge search must not step by a vanishing sigma
+    cloud = simulate_scan(make_building("mono-pitch", 2, details=False), ScanSettings(scanners="all", density=30))
+    result = reconstruct(cloud)
+    assert result.snapping["watertight"]
+    assert result.report()["openings"]["found"] == 0

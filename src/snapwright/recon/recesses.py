@@ -53,6 +53,7 @@ FACING = np.cos(np.radians(25.0))   # points whose normal is within this of the 
 TREND_ROUNDS = 3          # affine trend refitted without the flagged cells
 EDGE_ROUNDS = 2           # edges and depth re-estimated in turn
 ALIGN_LEVEL = 0.01        # the test level at which edges that line up are placed together
+NOISE_FLOOR = 0.1         # the least noise assumed, as a share of the rim (the point spacing)
 
 
 @dataclass
@@ -373,6 +374,9 @@ def model_openings(mesh: PolygonMesh, soup: Soup, points: np.ndarray, normals: n
     RANSAC band: a deeper pane is a segment of its own), ``rim`` the narrowest wall left round an
     opening (an opening nearer the outline is skipped: cutting it would split the wall's edge).
     """
+    # a noise-free scan still places points no finer than its spacing allows: without a floor the
+    # edge search would step by a vanishing sigma
+    sigma = max(sigma, NOISE_FLOOR * rim)
     walls = []
     for name in dict.fromkeys(mesh.objects):
         if not name.startswith("polygon_"):
