@@ -406,9 +406,9 @@ class _Partition:
         faces += walls + grounds
         groups += ["wall"] * len(walls) + ["ground"] * len(grounds)
         objects += [f"wall_{k}" for k in range(len(walls))] + ["ground"] * len(grounds)
-        # ear clipping of rings with vertices in line leaves zero-area triangles, which splitting
-        # at those vertices folds into pieces like (a, b, b) or runs a -> b -> a: their sides
-        # cancel, so they are dropped from the pieces
+        # faces whose rings touch themselves (a hole welded onto its outer ring) hold runs like
+        # a -> b -> a whose sides cancel: each face is split into its simple loops (the zero-area
+        # triangles of in-line vertices geometry.conforming_triangles already drops)
         pieces = [(loop, g, o) for face, g, o in zip(faces, groups, objects) for loop in _simple_loops(face.tolist())]
         mesh = PolygonMesh(vertices, [np.asarray(p, dtype=np.int64) for p, _, _ in pieces],
                            [g for _, g, _ in pieces], [o for _, _, o in pieces])
