@@ -10,8 +10,9 @@
    ``prepare_segment_cloud`` (grouping, nearest-neighbour spacing) runs once per cloud and is timed
    apart.
 4. Suggestions (``suggest_polygons``): the window snapped in the front shot, its provisional depth
-   10% off, repositioned in a 12-megapixel neighbour shot 3 m to the side; and, as a load test, the
-   same source polygon against the upscaled Sceaux photo and its ~16,000 segments.
+   10% off, repositioned in a 12-megapixel neighbour shot 3 m to the side, without and with the
+   placements refined on the photo; and, as a load test, the same source polygon against the
+   upscaled Sceaux photo and its ~16,000 segments.
 
 Photos: the synthetic wall of ``tests/photo_scene.py`` rendered at 4000 x 3000, and, when
 ../shared/data/sceaux_castle/images exists, its first photo (2832 x 2128) upscaled to 4000 x 3000.
@@ -130,13 +131,16 @@ def main() -> None:
     neighbour = front_shot(3.0, camera=camera, shot_id=2)
     neighbour_image = render(neighbour, seed=3)
     neighbour_segments = prepare_segments(detect_segments(neighbour_image))
-    run = lambda: suggest_polygons(shot, synthetic, sketch, guess, neighbour, neighbour_image, neighbour_segments)
-    median, p95, cpu = timed(run, max(5, args.repeat // 5))
-    found = run()
     expected, _ = neighbour.project(window_corners(0))
-    error = np.hypot(*(found[0].corners - expected).T).max() if found else float("nan")
-    print(f"| suggestions, synthetic neighbour ({len(neighbour_segments.lines)} segments) | {len(found)} "
-          f"candidates, top one {error:.2f} px from the truth | {median:.1f} ms | {p95:.1f} ms | {cpu:.1f} ms |")
+    for refine in (False, True):            # the placements refined on the photo (suggest.py, step 7) or not
+        run = lambda: suggest_polygons(shot, synthetic, sketch, guess, neighbour, neighbour_image, neighbour_segments,
+                                       refine=refine)
+        median, p95, cpu = timed(run, max(5, args.repeat // 5))
+        found = run()
+        error = np.hypot(*(found[0].corners - expected).T).max() if found else float("nan")
+        print(f"| suggestions, synthetic neighbour ({len(neighbour_segments.lines)} segments)"
+              f"{', refined on the photo' if refine else ''} | {len(found)} candidates, top one {error:.2f} px from "
+              f"the truth | {median:.1f} ms | {p95:.1f} ms | {cpu:.1f} ms |")
     if SCEAUX.is_dir():
         real_segments = prepare_segments(real)
         run = lambda: suggest_polygons(shot, synthetic, sketch, guess, neighbour, big, real_segments)

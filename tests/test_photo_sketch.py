@@ -221,3 +221,57 @@ def test_a_bad_photo_is_refused(photo):
     _, image, segments = photo
     with pytest.raises(SnapwrightError, match="image"):
         snap_sketch(OPENING, segments, image.shape[::-1], image=np.zeros((4, 4, 2, 2)))
+
+
+def test_with_the_photo_a_side_step_cut_by_a_bar_still_places_the_top_edge():
+    """Dark glass (40) filling the opening in the wall (110), its top part lighter (95) and a bar
+    of the wall's tone across it (y 158..163): the right side's step stops at the bar, 13 px below
+    its corner, while the left side's (a light reveal, 3 px) runs up to the top. The top has no
+    segment and the sketch's top edge is 15 degrees off: the top edge is the step through the
+    left side's end, not the line through both ends (which cuts across the glass)."""
+    rng = np.random.default_rng(7)
+    image = 110 + rng.normal(0, 2, (300, 400))
+    image[150:230, 200:300] = 40
+    image[150:158, 200:300] = 95
+    image[158:163, 200:300] = 110
+    image[150:230, 200:203] = 125
+    photo = np.clip(np.rint(image), 0, 255).astype(np.uint8)
+    segments = _rectangle_lines(200, 150, 300, 230)[1:]                         # no top segment
+    sketch = OPENING + [[-4.0, -6.0], [5.0, 8.0], [4.0, 3.0], [-5.0, -2.0]]
+    refined = snap_sketch(sketch, segments, distance_tolerance=12.0, image=photo)
+    assert refined.snapped.all() and refined.segment[0] == -1
+    assert np.hypot(*(refined.corners - OPENING).T).max() < 1.0, refined.corners
+
+
+def test_with_the_photo_an_edge_placed_on_its_neighbours_ends_moves_out_to_a_faint_reveal():
+    """The left reveal (x 200..203) in shade, 10 grey levels over the wall, the top and bottom ones
+    bright: the top and bottom steps end at the glass's corner (x = 203), not the opening's. The
+    left edge, without a segment, goes through those ends and on out to the faint reveal's step."""
+    rng = np.random.default_rng(8)
+    image = 110 + rng.normal(0, 2, (300, 400))
+    image[150:230, 200:300] = 140
+    image[150:230, 200:203] = 120
+    image[153:227, 203:297] = 40
+    photo = np.clip(np.rint(image), 0, 255).astype(np.uint8)
+    segments = _rectangle_lines(200, 150, 300, 230)[:3]                         # no left segment
+    sketch = OPENING + [[-3.0, 4.0], [5.0, -6.0], [4.0, 3.0], [7.0, -2.0]]
+    refined = snap_sketch(sketch, segments, distance_tolerance=12.0, image=photo)
+    assert refined.snapped.all() and refined.segment[3] == -1
+    assert np.hypot(*(refined.corners - OPENING).T).max() < 1.0, refined.corners
+
+
+def test_with_a_colour_photo_an_outline_of_one_grey_is_found_by_its_colour():
+    """Blue glass in a red wall, both of one grey (BGR weights of ITU-R 601): no grey step at the
+    top, which has no segment; the colour photo places it, its grey copy leaves it unmatched."""
+    rng = np.random.default_rng(9)
+    image = np.empty((300, 400, 3))
+    image[:] = [60.0, 80.0, 160.0]                                              # grey 101.6
+    image[150:230, 200:300] = [160.0, 111.3, 60.0]                              # grey 101.6
+    photo = np.clip(np.rint(image + rng.normal(0, 2, image.shape)), 0, 255).astype(np.uint8)
+    segments = _rectangle_lines(200, 150, 300, 230)[1:]                         # no top segment
+    sketch = OPENING + [[-4.0, -6.0], [5.0, 5.0], [4.0, 3.0], [-5.0, -2.0]]
+    refined = snap_sketch(sketch, segments, distance_tolerance=12.0, image=photo)
+    assert refined.snapped.all() and refined.segment[0] == -1
+    assert np.hypot(*(refined.corners - OPENING).T).max() < 1.0, refined.corners
+    grey = snap_sketch(sketch, segments, distance_tolerance=12.0, image=cv2.cvtColor(photo, cv2.COLOR_BGR2GRAY))
+    assert not grey.snapped[0]

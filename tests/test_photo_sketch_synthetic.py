@@ -37,6 +37,28 @@ placed where its neighbours' steps end (a soffit as bright as the wall, a frame'
 opening's, and a shaded reveal whose outer step is 0.14 of the frame's (gable seed 2, 8 of 10
 sketches of one sighting).
 
+Later the same day (issue 10, all sketches): with the photo 255 -> 264 of 280 (94 %); gable seed 2
+176 -> 189 of 190 (99 %), hip seed 1 237 -> 249 of 260 (96 %); 668 -> 702 of 730 over the three.
+Per change (photo/sketch.py, cumulative): the outermost step's share of the band's strongest 0.15
+-> 0.1 (a shaded side reveal, gable seed 2) 676; the line through an edge's neighbour step ends
+taken through the outer end along its strongest step where the ends disagree (a side's step cut
+by a transom) 679; such a line allowed within 20 degrees of the opposite edge, as the sketched
+edge can be 30 degrees off, 685 (686 with a guard in step_end's half-level interpolation); the
+line then moved out over the nested steps (a side placed on the frame's corners) 692; the colour without its grey where the grey shows no step (blue glass
+against red brick; between two snapped neighbours in the band search) 702. The other two networks
+are measured by this module's loop on them, not run here (each takes about 40 s to render). What
+is left (28 over the three networks, by class; crops looked at): a brick course just above the
+frame's top taken for the outline (a mortar line 4 px out that runs on past the corners, hip
+seed 1: 7); a transom or mullion bar 7-12 px inside taken for the outline, by the segments
+(beyond the nested steps' reach, a fifth of the window) or as where both sides' steps end (9); the
+eaves' line 15-17 px above a window close under them, nearer the sketched top edge than the
+opening's own faint step (3); a faint top edge of a small window seen steeply from below left as
+sketched, or put through one wrong step end (6); the glass's edge inside a frame wider than
+NESTED_STEP (gable seed 2: 1); 2.0-2.3 px off (2). The true corners are visible in all of these:
+none is occluded or outside the photo (the sightings exclude those), and the smallest window is
+28 px wide; what fails is telling the outline from a parallel line nearby when the sketch is as
+far off as their spacing.
+
 Tried this session and not kept (rates with the nested rule, each on that experiment's textures):
 ambient occlusion of reveals and panes by the recess's sky view (14 % on the old textures: it dims
 the light frames and reveals to the wall's tone); mid-tone frames in plaster walls (51 %, but
@@ -112,4 +134,4 @@ def test_ten_pixel_window_sketches_snap_within_two_pixels_on_segments(sightings)
 def test_ten_pixel_window_sketches_snap_within_two_pixels_with_the_photo(sightings):
     within, total = share_within_two_pixels(sightings, photo=True)
     assert total >= 200
-    assert within >= 0.88 * total, (within, total)
+    assert within >= 0.92 * total, (within, total)

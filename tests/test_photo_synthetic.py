@@ -205,13 +205,28 @@ def test_suggestions_across_the_facades_repeated_windows(views):
     target) in a shot that sees it whole, lifted onto the facade's plane (the plane of an existing
     polygon, found as in the single-shot test) and suggested in every other shot that sees it whole:
     the top suggestion is the window's outline there (every corner within 2 px of the projected
-    truth opening) in at least 80% of these neighbour shots, although the front has a row of
-    identical windows (and their frames and glass edges a few pixels inside the outline)."""
+    truth opening) in at least 85% of these neighbour shots (the acceptance: 80%; measured 13 of 14,
+    12 without the refinement on the photo), although the front has a row of identical windows
+    (and their frames and glass edges a few pixels inside the outline)."""
+    windows, tops = _front_suggestions(views, refine=True)
+    errors = {pair: float(corners.max()) for pair, corners in tops.items()}
+    correct = sum(error < 2.0 for error in errors.values())
+    pairs = len(errors)
+    misses = [f"window {w} shot {s} -> {t}: top {e:.1f} px off" for (w, s, t), e in errors.items() if e >= 2.0]
+    print(f"suggestions: {len(windows)} front windows, top suggestion correct in {correct} of {pairs} "
+          f"neighbour shots ({correct / max(pairs, 1):.0%}); " + "; ".join(misses))
+    assert len(windows) >= 3 and pairs >= 10
+    assert correct >= 0.85 * pairs, (correct, pairs, misses)
+
+
+def _front_suggestions(views: Views, refine: bool) -> tuple[list[int], dict]:
+    """The front's windows, and per (window, source shot, target shot) the corner errors (K,) of the
+    top suggestion against the projected truth opening (inf without a suggestion)."""
     from snapwright.photo.suggest import provisional_corners, suggest_polygons
 
     _, facade = _front_facade(views)
     _, windows = _walls(views, [0.0, -1.0, 0.0])
-    correct, pairs, misses = 0, 0, []
+    tops = {}
     for window in windows:
         ring = views.openings[window]
         seen = _sightings(views, window)
@@ -224,19 +239,31 @@ def test_suggestions_across_the_facades_repeated_windows(views):
                     continue
                 target = views.shots[t]
                 found = suggest_polygons(source, views.images[s], sketch, corners3d, target, views.images[t],
-                                         views.segments[t], on_plane=True)
+                                         views.segments[t], on_plane=True, refine=refine)
                 assert all(found[i].score >= found[i + 1].score for i in range(len(found) - 1))
                 expected, _ = target.project(ring)
-                error = float(np.hypot(*(found[0].corners - expected).T).max()) if found else np.inf
-                pairs += 1
-                if error < 2.0:
-                    correct += 1
-                else:
-                    misses.append(f"window {window} shot {s} -> {t}: top {error:.1f} px off")
-    print(f"suggestions: {len(windows)} front windows, top suggestion correct in {correct} of {pairs} "
-          f"neighbour shots ({correct / max(pairs, 1):.0%}); " + "; ".join(misses))
-    assert len(windows) >= 3 and pairs >= 10
-    assert correct >= 0.8 * pairs, (correct, pairs, misses)
+                tops[window, s, t] = np.hypot(*(found[0].corners - expected).T) if found else np.full(len(ring), np.inf)
+    return windows, tops
+
+
+def test_suggestions_refined_on_the_photo_rank_and_fit_better(views):
+    """The same suggestions with and without the refinement on the target photo (suggest.py, step
+    7): refined, the top suggestion is right in at least as many neighbour shots, and the corners
+    of the right ones lie closer to the truth (measured 12 -> 13 of 14, median corner error 0.41 ->
+    0.34 px)."""
+    _, plain = _front_suggestions(views, refine=False)
+    _, refined = _front_suggestions(views, refine=True)
+
+    def right(tops):
+        return {pair: corners for pair, corners in tops.items() if corners.max() < 2.0}
+
+    before, after = right(plain), right(refined)
+    median_before = float(np.median(np.concatenate(list(before.values()))))
+    median_after = float(np.median(np.concatenate(list(after.values()))))
+    print(f"suggestions refined on the photo: top right in {len(before)} -> {len(after)} of {len(plain)}; "
+          f"median corner error {median_before:.2f} -> {median_after:.2f} px")
+    assert len(after) >= len(before)
+    assert median_after < median_before
 
 
 def test_three_shot_dlt_where_the_cloud_has_no_points(views):

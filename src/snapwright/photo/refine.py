@@ -12,7 +12,9 @@ or randomly textured region stays near zero whatever its offset. Texture correla
 (a plaster's blotches) lets the best of many lines reach several standard errors by chance, so a
 search over many lines (:func:`strongest_line`) also asks how far its best stands out of the
 others. :func:`outermost_step` follows nested steps outward from a snapped line, :func:`refit`
-fits a line below the samples, :func:`step_end` finds where a step along a line stops.
+fits a line below the samples, :func:`step_end` finds where a step along a line stops,
+:func:`pivoted_line` the strongest line through a given point. A band samples the grey of a colour
+photo, or its colour without the grey (``chroma``), where two colours of one grey meet.
 """
 
 from __future__ import annotations
@@ -83,14 +85,15 @@ class EdgeBand:
 
 def edge_band(image: np.ndarray, start: np.ndarray, end: np.ndarray, outward: np.ndarray, reach: float,
               trim: float = 0.15, beyond: float = 0.0, across: float = FINEST_ACROSS,
-              along: float | None = None) -> EdgeBand | None:
+              along: float | None = None, chroma: bool = False) -> EdgeBand | None:
     """The band of ``reach`` pixels either side of the edge ``start`` -> ``end`` (pixels, the
     network's convention: top-left pixel centre at 0.5, 0.5) in ``image`` (grey or BGR, read with
     its border replicated), sampled ``across`` pixels apart across the edge and ``along`` pixels
     apart along it (default: a pixel, or MAX_ALONG samples over a longer edge) from ``beyond``
     pixels before the edge's start to as far past its end; its middle leaves a ``trim`` share of
     its length out at either end (where the neighbouring edges' corners are). ``outward`` a vector
-    on the side that counts as outside. None for an edge shorter than 3 samples."""
+    on the side that counts as outside; ``chroma``: a colour image's colour without its grey (along
+    the band's main axis of it) instead of its grey. None for an edge shorter than 3 samples."""
     image = np.asarray(image)
     if image.ndim not in (2, 3) or image.size == 0:
         raise SnapwrightError(f"expected a grey (H, W) or colour (H, W, 3) image, got shape {image.shape}", "image")
@@ -111,10 +114,21 @@ def edge_band(image: np.ndarray, start: np.ndarray, end: np.ndarray, outward: np
     map_x = np.float32(start[0] - 0.5) + t32 * np.float32(d[0]) + s32 * np.float32(normal[0])     # (J, S)
     map_y = np.float32(start[1] - 0.5) + t32 * np.float32(d[1]) + s32 * np.float32(normal[1])
     band = cv2.remap(image, map_x, map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE).astype(np.float32)
-    if band.ndim == 3:
+    if band.ndim == 3 and chroma and band.shape[2] >= 3:
+        band = _chroma(band[..., :3])
+    elif band.ndim == 3:
         band = band[..., :3] @ BGR_WEIGHTS if band.shape[2] >= 3 else band[..., 0]
     derivative = (band[:, 4:] - band[:, :-4]) / (4 * across)
     return EdgeBand(start, d, normal, length, t, s[2:-2], derivative, inner, along, across)
+
+
+def _chroma(band: np.ndarray) -> np.ndarray:
+    """The colour samples (..., 3) along their main axis of colour without grey (their first
+    principal component once each sample's mean over its channels is taken off), in grey levels."""
+    colour = band - band.mean(axis=-1, keepdims=True)
+    flat = colour.reshape(-1, 3)
+    _, vectors = np.linalg.eigh(np.cov(flat, rowvar=False))
+    return (colour @ vectors[:, -1].astype(np.float32)).astype(np.float32)
 
 
 @dataclass(frozen=True)
@@ -283,6 +297,23 @@ def strongest_line(band: EdgeBand, reach: float, min_significance: float, min_co
     return found if abs(found.significance) >= min_significance else None
 
 
+def pivoted_line(band: EdgeBand, low: float, high: float, min_significance: float) -> Step | None:
+    """The line of strongest contrast (either polarity) through the band edge's start whose offset at
+    the edge's end lies between ``low`` and ``high`` pixels: a grid of the band's sample spacing,
+    then a parabola; None unless it has ``min_significance`` standard errors."""
+    grid = np.arange(low, high + 1e-9, band.across)
+    contrast, _ = band.profile(np.zeros_like(grid), grid)
+    k = int(np.argmax(np.abs(contrast)))
+    o2 = float(grid[k])
+    if 0 < k < len(grid) - 1:
+        values = np.abs(contrast[k - 1:k + 2])
+        curvature = values[0] - 2 * values[1] + values[2]
+        if curvature < 0:
+            o2 += float(np.clip(0.5 * (values[0] - values[2]) / curvature, -1.0, 1.0)) * band.across
+    found = _step(band, 0.0, o2)
+    return found if abs(found.significance) >= min_significance else None
+
+
 def step_end(image: np.ndarray, line: np.ndarray, inside: np.ndarray, near: np.ndarray, reach: float,
              outward: np.ndarray, run: float, across: float = FINEST_ACROSS) -> np.ndarray | None:
     """Where the intensity step along ``line`` (x, y, dx, dy) ends beyond ``near`` (a point by the
@@ -318,6 +349,7 @@ def step_end(image: np.ndarray, line: np.ndarray, inside: np.ndarray, near: np.n
                 return None
             # the half-level crossing between the last strong sample and the first weak one
             hi, lo = polarity * level[k - 1], polarity * level[k]
-            share = (hi - 0.5 * strength) / max(hi - lo, 1e-9)
+            # (no crossing to place where the samples do not fall: the last strong one then)
+            share = (hi - 0.5 * strength) / (hi - lo) if hi - lo > 1e-6 * strength else 0.0
             return band.origin + (along[k - 1] + step * share) * band.along_dir
     return None

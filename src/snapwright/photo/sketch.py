@@ -38,11 +38,24 @@ NESTED_STEP pixels of the last, to the outermost one before the wall begins (WAL
 on the wall (STRIPE_*) or a step that runs on past the corners (END_*), then to its best-fitting
 sub-pixel line. (2) An edge without a line, or whose line lies well inside (END_OVERRIDE) where
 its two neighbours' steps end, takes the line through those ends: the side reveals' steps stop at
-the corners of an invisible top or bottom edge. (3) An edge still without a line takes the
-strongest straight step in its distance band when it stands out of the band's noise (SEARCH_*);
-an edge over a flat wall stays unmatched. Measured (tests/test_photo_sketch_synthetic.py, 10 px
-sketches within 2 px, segments only -> with the photo): gable seed 1 139 -> 255 of 280 (50 % ->
-91 %), gable seed 2 120 -> 176 of 190 (63 % -> 93 %), hip seed 1 163 -> 237 of 260 (63 % -> 91 %).
+the corners of an invisible top or bottom edge. Where those ends disagree (a side's step can
+stop early, at a bar across the window or where the glass lightens), the line is the strongest
+step through the outer end instead (its far end outside the inner one); a line a pass (2) placed
+then moves out over the nested steps beyond it as in (1) (the neighbours' steps may end at the
+frame's corners, inside a faint reveal). In a quadrilateral such a line may turn from its
+sketched edge by more than the sketch's angle tolerance when it stays within OPPOSITE_TURN of the
+opposite edge's line (a short edge whose corners are both 10 px off turns by up to 30 degrees).
+A short-range snap (a suggestion's finish) leaves pass (2) out. (3) An edge still without a line
+takes the strongest straight step in its distance band when it stands out of the band's noise
+(SEARCH_*); an edge over a flat wall stays unmatched. Where the grey shows no step, the searches of
+(2) and (3) (there only between two snapped neighbours) look at a colour photo's colour without its
+grey (blue glass against red brick of one grey). Measured (tests/test_photo_sketch_synthetic.py,
+10 px sketches within 2 px, segments only -> with the photo): gable seed 1 139 -> 264 of 280 (50 %
+-> 94 %), gable seed 2 120 -> 189 of 190
+(63 % -> 99 %), hip seed 1 163 -> 249 of 260 (63 % -> 96 %); before the pivot, the second pass
+(1), the opposite edge's direction, the colour and REFINE_SHARE 0.1 (0.15 missed a shaded reveal
+whose outer step is 0.14 of the frame's): 255, 176, 237 (what each added and what is left:
+tests/test_photo_sketch_synthetic.py).
 Sceaux's and Strecha's windows pass the same checks with the photo as without it
 (tests/test_photo_real.py, "photo"); what they ruled out is noted at the constants (Sceaux's
 stone joints 5-9 px outside its frame, its sill's end, Strecha's surround's end).
@@ -65,7 +78,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from snapwright.errors import SnapwrightError
-from snapwright.photo.refine import FINEST_ACROSS, edge_band, outermost_step, refit, step_end, strongest_line
+from snapwright.photo.refine import (FINEST_ACROSS, Step, edge_band, outermost_step, pivoted_line, refit,
+                                    step_end, strongest_line)
 
 #: default distance tolerance as a fraction of the image diagonal
 DISTANCE_FRACTION = 0.015
@@ -91,9 +105,10 @@ NESTED_EXT = 0.3
 #: tolerance (measured at 640 x 480, whose default tolerance is 12 px), those marked (extent) of
 #: the sketch's smaller extent. (1) A snapped edge's line starts from its own step (within
 #: REFINE_INNER px) and reaches out to NESTED_DEPTH (extent) or 1 (tol), over steps (local maxima of
-#: the contrast) of REFINE_SHARE of the band's strongest and STEP_SIGNIFICANCE standard errors,
+#: the contrast) of REFINE_SHARE of the band's strongest and STEP_SIGNIFICANCE standard errors
+#: (0.1: a shaded side reveal's outer step is 0.14 of its frame's on gable seed 2; 0.15 missed it),
 REFINE_INNER = 1.0
-REFINE_SHARE = 0.15
+REFINE_SHARE = 0.1
 STEP_SIGNIFICANCE = 12.0
 #: ... each at most NESTED_STEP px beyond the last taken: LSD resolves parallel steps further apart
 #: (the nested rule chooses among them), not closer ones (a synthetic reveal 2-5 px wide gives one
@@ -127,6 +142,9 @@ STRIPE_SHARE = 0.6
 END_RUN = 0.25
 END_OVERRIDE = 0.2
 END_PARALLEL = 0.33
+#: ... (an unmatched edge of a quadrilateral may turn from its sketched direction further, as its
+#: sketched corners are off, but by at most OPPOSITE_TURN degrees from the opposite edge's line)
+OPPOSITE_TURN = 20.0
 #: (3) An edge still without a line takes the strongest straight step in its distance band (a
 #: SEARCH_TRIM share of its length left out at either end, where the sketched corners are off)
 #: with SEARCH_SIGNIFICANCE standard errors and SEARCH_CONTRAST times the spread of the band's
@@ -365,16 +383,23 @@ def _refine_on_image(image: np.ndarray, corners: np.ndarray, lines: np.ndarray, 
     across = max(FINEST_ACROSS, tolerance / ACROSS_SAMPLES)
     outwards = [outward * _left_normal(corners[i], corners[(i + 1) % count]) for i in range(count)]
     _outermost_steps(image, corners, lines, snapped, outwards, tolerance, nest, sin_corner, across)
-    _lines_from_neighbour_ends(image, corners, lines, snapped, outwards, tolerance, sin_tolerance, across)
+    if nest > 0:        # a short-range snap (a suggestion's finish) keeps its edges near where they are
+        before = lines.copy()
+        _lines_from_neighbour_ends(image, corners, lines, snapped, outwards, tolerance, sin_tolerance, across)
+        # an edge placed where its neighbours' steps end (which can be the frame's corners) moves
+        # out over the nested steps beyond it as well
+        moved = np.any(lines != before, axis=1)
+        _outermost_steps(image, corners, lines, moved, outwards, tolerance, nest, sin_corner, across)
     _search_unmatched(image, corners, lines, snapped, support, outwards, tolerance, across)
 
 
-def _outermost_steps(image: np.ndarray, corners: np.ndarray, lines: np.ndarray, snapped: np.ndarray,
+def _outermost_steps(image: np.ndarray, corners: np.ndarray, lines: np.ndarray, which: np.ndarray,
                      outwards: list[np.ndarray], tolerance: float, nest: float, sin_corner: float,
                      across: float) -> None:
-    """Pass (1): each snapped edge's line onto the outermost nested step beyond it, in place."""
+    """Pass (1): the line of each edge ``which`` picks onto the outermost nested step beyond it, in
+    place."""
     count = len(corners)
-    for i in np.flatnonzero(snapped):
+    for i in np.flatnonzero(which):
         # the edge's ends where its neighbours' lines cross it (the sketched corners are 10 px off)
         ends = []
         for j, corner in (((i - 1) % count, corners[i]), ((i + 1) % count, corners[(i + 1) % count])):
@@ -423,15 +448,51 @@ def _lines_from_neighbour_ends(image: np.ndarray, corners: np.ndarray, lines: np
         if np.hypot(*(ends[1] - ends[0])) < 1.0:
             continue
         direction = (ends[1] - ends[0]) / np.hypot(*(ends[1] - ends[0]))
+        anchor = ends[0]
+        # the opposite edge's line in a quadrilateral: the sketched edge's own direction can be
+        # off by as much as the ends' disagreement
+        opposite = (i + 2) % count
+        reference = lines[opposite][2:] if count == 4 and snapped[opposite] else None
+        if not snapped[i]:
+            across_of = corners[after] - corners[i] if reference is None else reference
+            anchor, direction = _pivoted(image, ends, across_of, outwards[i], direction, tolerance, across)
         # one neighbour's step running on past the corner tilts the line: it must stay near the
-        # sketched edge's direction (opposite edges of a window seen from below converge by up
-        # to 16 degrees on the synthetic networks, so they give no tighter test)
+        # sketched edge's direction, or near the opposite edge's (opposite edges of a window seen
+        # from below converge by up to 16 degrees on the synthetic networks)
         edge = corners[after] - corners[i]
         if abs(direction[0] * edge[1] - direction[1] * edge[0]) / np.hypot(*edge) > \
-                max(sin_tolerance, np.sin(np.arctan(2 * tolerance / np.hypot(*edge)))):
+                max(sin_tolerance, np.sin(np.arctan(2 * tolerance / np.hypot(*edge)))) and \
+                (reference is None or abs(direction[0] * reference[1] - direction[1] * reference[0]) >
+                 np.sin(np.radians(OPPOSITE_TURN))):
             continue
-        lines[i] = np.r_[ends[0], direction]
+        lines[i] = np.r_[anchor, direction]
         snapped[i] = True
+
+
+def _pivoted(image: np.ndarray, ends: list[np.ndarray], reference: np.ndarray, outward: np.ndarray,
+             direction: np.ndarray, tolerance: float, across: float) -> tuple[np.ndarray, np.ndarray]:
+    """A point and the direction of an unmatched edge's line through its neighbours' step ends
+    ``ends``: where they lie more than END_PARALLEL (tol) apart across the ``reference`` direction,
+    the strongest step through the outer end (a side's step can stop at a bar across the window
+    before its corner), else (or without a significant step there) the first end and
+    ``direction``."""
+    side = np.array([-reference[1], reference[0]]) / np.hypot(*reference)
+    side = side if side @ outward >= 0 else -side
+    outside = [float(e @ side) for e in ends]
+    if abs(outside[1] - outside[0]) <= END_PARALLEL * tolerance:
+        return ends[0], direction
+    outer = int(np.argmax(outside))
+    # the far corner lies outside the inner end (its step stopped early), about as far as that
+    # is inside the outer one
+    reach = abs(outside[1] - outside[0]) + END_PARALLEL * tolerance
+    found = _grey_then_chroma(
+        image, lambda chroma: edge_band(image, ends[outer], ends[1 - outer], outward, reach, trim=SEARCH_TRIM,
+                                        across=across, chroma=chroma),
+        lambda band: pivoted_line(band, -1.0, reach, SEARCH_SIGNIFICANCE))
+    if found is None:
+        return ends[0], direction
+    turned = found.line[2:]
+    return ends[outer], (turned if turned @ direction >= 0 else -turned)
 
 
 def _search_unmatched(image: np.ndarray, corners: np.ndarray, lines: np.ndarray, snapped: np.ndarray,
@@ -441,12 +502,34 @@ def _search_unmatched(image: np.ndarray, corners: np.ndarray, lines: np.ndarray,
     count = len(corners)
     for i in np.flatnonzero(~snapped):
         a, b = corners[i], corners[(i + 1) % count]
-        band = edge_band(image, a, b, outwards[i], tolerance, trim=SEARCH_TRIM, across=across)
-        found = None if band is None else strongest_line(band, tolerance, SEARCH_SIGNIFICANCE, SEARCH_CONTRAST)
+        # the colour only between two snapped neighbours (an outline's edge, not a sketch over
+        # a wall, whose three or four unmatched edges would each cost a second search)
+        found = _grey_then_chroma(
+            image, lambda chroma: edge_band(image, a, b, outwards[i], tolerance, trim=SEARCH_TRIM, across=across,
+                                            chroma=chroma),
+            lambda band: strongest_line(band, tolerance, SEARCH_SIGNIFICANCE, SEARCH_CONTRAST),
+            colour=bool(snapped[(i - 1) % count] and snapped[(i + 1) % count]))
         if found is not None:
             lines[i] = _along(found.line, b - a)
             snapped[i] = True
             support[i] = 1.0 - 2 * SEARCH_TRIM
+
+
+def _grey_then_chroma(image: np.ndarray, band_of, find, colour: bool = True) -> Step | None:
+    """The step ``find(band)`` finds on the band ``band_of(False)`` of the image's grey or, when
+    none and the photo has ``colour`` (and it may be looked at), on ``band_of(True)``, that of its
+    colour without the grey: an
+    outline between two colours of about one grey (blue glass against red brick in shade) shows
+    there only. Measured on the three synthetic networks of the module docstring: 692 -> 702 of
+    730 sketches within 2 px (704 with the colour for any unmatched edge, but a sketch with three
+    unmatched edges on Sceaux's 12 MP photo then took twice the time, 20 ms instead of 10; each of
+    the three channels in the colour's place 705, slower again)."""
+    band = band_of(False)
+    found = None if band is None else find(band)
+    if found is not None or not colour or image.ndim != 3 or image.shape[2] < 3:
+        return found
+    band = band_of(True)
+    return None if band is None else find(band)
 
 
 def _left_normal(a: np.ndarray, b: np.ndarray) -> np.ndarray:

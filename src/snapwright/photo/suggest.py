@@ -23,7 +23,20 @@ provisional 3D position, then repositioned on the target photo's LSD segments:
    displacement of step 4 that is snapped, and the plain projection is a hypothesis of its own;
    with a stand-in plane facing the source shot the outline of step 4 is refined;
 6. every plausible placement (repeated windows give several) is kept, ranked by colour match,
-   share of snapped edges and closeness to the projection; near-duplicates are merged.
+   share of snapped edges and closeness to the projection; near-duplicates are merged;
+7. the placements kept are refined on the target photo (``refine``, beyond the thesis, which
+   snaps to segments only): the same short-range snap with the photo, whose lines move onto the
+   photo's intensity steps (:mod:`snapwright.photo.sketch`, passes 1 and 3: the outermost nested
+   step within the 2 px band, a step found on the photo for an edge without a segment), then rated
+   and ranked again. Measured on the windows of three synthetic networks (gable seeds 1 and 2, hip
+   seed 1; 640 x 480, each window on its true wall plane, suggested in every other shot that sees
+   it whole, 96 pairs): the top suggestion within 2 px in 75 of 96 pairs before, 79 after; the
+   median corner error of the correct top suggestions 0.45 / 0.42 / 0.51 px before, 0.35 / 0.33 /
+   0.36 px after. Refining every hypothesis before the merge instead: no better (77 of 96), at
+   twice the time; with the neighbours' step ends of the sketch's pass 2 as well: 9 of the front's
+   14 pairs instead of 13 (that pass moves an edge by up to a fifth of the window).
+   Most pairs still missed find no placement at all: views far apart, in which the window's
+   reveals and lighting differ, fail the colour match.
 
 The histograms are soft: each sample is split between the two bins whose centres it lies between,
 so that a colour near a bin boundary (shifted a little by the other shot's lighting) does not
@@ -133,7 +146,7 @@ def suggest_polygons(source: Shot, source_image: np.ndarray, polygon: np.ndarray
                      bins: int = 8, min_similarity: float = 0.7, angle_tolerance: float = 12.0,
                      max_candidates: int = 12, distance_tolerance: float = 2.0,
                      placement_tolerance: float | None = None, on_plane: bool = False,
-                     min_snapped: float = 0.5) -> list[Suggestion]:
+                     min_snapped: float = 0.5, refine: bool = True) -> list[Suggestion]:
     """Placements of ``polygon`` (K, 2 pixels of ``source``; ``corners3d`` (K, 3) its provisional
     3D corners) in ``target``, best first; an empty list when nothing plausible is found (the user
     skips the shot). ``min_similarity`` is the smallest Bhattacharyya coefficient of a matching
@@ -144,7 +157,8 @@ def suggest_polygons(source: Shot, source_image: np.ndarray, polygon: np.ndarray
     polygon's or one found in the cloud, see :func:`provisional_corners`), so the projection's shape
     is trusted: the plain projection is a hypothesis too, and placements keep its shape (moved by
     the placing snap's mean shift only) before the short-range snap; else (a stand-in plane facing
-    the source shot) the placing snap's outline is kept and refined."""
+    the source shot) the placing snap's outline is kept and refined. ``refine``: the placements
+    kept are refined on ``target_image`` (step 7 of the module docstring)."""
     polygon = check_sketch(polygon, "polygon")
     corners3d = np.asarray(corners3d, dtype=np.float64).reshape(-1, 3)
     if len(corners3d) != len(polygon):
@@ -262,6 +276,14 @@ def suggest_polygons(source: Shot, source_image: np.ndarray, polygon: np.ndarray
             kept.append(candidate)
         if len(kept) == max_candidates:
             break
+    if refine:
+        # the placements kept, their edges moved onto the target photo's steps by the same
+        # short-range snap (photo/sketch.py's refinement; an edge no segment matched is found
+        # on the photo), rated and ranked again
+        kept = [_rated(snap_sketch(candidate.corners, prepared, size, distance_tolerance=distance_tolerance,
+                                   image=target_image), projected, target_image, source_hist, edges, target_sign,
+                       length_p, bins, grey, sigma) for candidate in kept]
+        kept.sort(key=lambda s: -s.score)
     return kept
 
 
