@@ -209,25 +209,25 @@ def conforming_triangles(flat: np.ndarray, ring_ends: list[int]) -> np.ndarray:
     flat = np.asarray(flat, dtype=np.float64)
     triangles = np.asarray(mapbox_earcut.triangulate_float64(
         flat, np.asarray(ring_ends, dtype=np.uint32)), dtype=np.int64).reshape(-1, 3)
-    triangles = np.array(_split_at_collinear_vertices([list(t) for t in triangles], flat), dtype=np.int64).reshape(-1, 3)
-    # a triangle split at a vertex on its own side leaves a zero-area piece (a, p, p) that would use
-    # the side twice more: drop them
-    a, b, c = (flat[triangles[:, k]] for k in range(3))
-    area = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
-    scale = float(np.ptp(flat, axis=0).max()) if len(flat) else 0.0
-    return triangles[np.abs(area) > 1e-12 * scale ** 2]
+    return np.array(_split_at_collinear_vertices([list(t) for t in triangles], flat), dtype=np.int64).reshape(-1, 3)
 
 
 def _split_at_collinear_vertices(triangles: list[list[int]], flat: np.ndarray) -> list[list[int]]:
     """Triangles split until no polygon vertex lies inside one of their sides.
 
     Ear clipping may span a side across vertices in line with it (holes whose edges line up);
-    a piece with such a side would leave a T-junction where its neighbours end.
+    a piece with such a side would leave a T-junction where its neighbours end. Zero-area pieces
+    are dropped: a split at a vertex on a triangle's own side leaves one (a, p, p) that would use
+    the side twice more, and splitting a degenerate piece again would never end.
     """
-    tolerance = 1e-9 * (float(np.ptp(flat, axis=0).max()) if len(flat) else 0.0)
+    scale = float(np.ptp(flat, axis=0).max()) if len(flat) else 0.0
+    tolerance = 1e-9 * scale
     result, todo = [], list(triangles)
     while todo:
         a, b, c = todo.pop()
+        (ax, ay), (bx, by), (cx, cy) = flat[a], flat[b], flat[c]
+        if abs((bx - ax) * (cy - ay) - (by - ay) * (cx - ax)) <= 1e-12 * scale ** 2:
+            continue
         for first, second, third in ((a, b, c), (b, c, a), (c, a, b)):
             side = flat[second] - flat[first]
             length = float(np.hypot(*side))
