@@ -406,7 +406,8 @@ def build_parser() -> argparse.ArgumentParser:
                        help="do not close the unscanned bottom with a ground face")
     recon.add_argument("--no-openings", action="store_true",
                        help="leave recessed windows and doors out of the walls (found otherwise where the "
-                       "walls' points sit significantly behind their planes)")
+                       "walls' points sit significantly behind their planes) and balconies out of the facades "
+                       "(found otherwise as thin plates whose points face both ways)")
     recon.add_argument("--report", help="write a JSON report: counts and seconds per stage")
     recon.add_argument("--debug-dir", help="write pictures of each stage into this folder: segments, each "
                        "segment's outline and polygon, and the snapped model with its open edges in red")

@@ -29,6 +29,7 @@ from snapwright.recon.edges import refine_edges
 from snapwright.recon.normals import estimate_normals
 from snapwright.recon.ransac import RansacSettings, segment_planes
 from snapwright.recon.straighten import StraightenSettings, straighten_ring
+from snapwright.recon.protrusions import model_protrusions, plate_pieces, thin_plates
 from snapwright.recon.recesses import model_openings
 from snapwright.snap import SnapSettings, Weights, model_polygons, snap_polygons
 from snapwright.snap.lod1 import lod1_block
@@ -61,7 +62,8 @@ class ReconstructParams:
     ground_z: float | None = None           # height of the ground face; default where the walls' points end
     snap: bool = True                       # False: stop at the polygon soup
     open_ground: bool = False               # True: leave the unscanned bottom open
-    openings: bool = True                   # False: leave recessed windows and doors out (recon.recesses)
+    openings: bool = True                   # False: leave recessed windows and doors (recon.recesses) and
+                                            # protrusions (recon.protrusions: thin plates stay in the soup) out
 
     HELP = {
         "normal_neighbours": "neighbours for PCA normals (used when the cloud has none)",
@@ -227,12 +229,21 @@ def _reconstruct(cloud: PointCloud, debug_dir, progress, **params) -> Reconstruc
         report("snapping", 0.6)
         resolved["r_max"] = settings.r_max or max(0.04 * diagonal, 5 * spacing)
         noise = _noise(points, labels, planes)
-        snapped = snap_polygons(
-            polygons, SnapSettings(resolved["r_max"], diagonal / LENGTH_UNITS_PER_DIAGONAL,
+
+        def snapped_soup(soup: list[PlanarPolygon]):
+            return snap_polygons(
+                soup, SnapSettings(resolved["r_max"], diagonal / LENGTH_UNITS_PER_DIAGONAL,
                                    Weights(settings.lambda_snap, settings.lambda_ref, settings.lambda_perp,
                                            settings.lambda_cur)),
-            open_ground=settings.open_ground, ground_z=settings.ground_z, points=points,
-            point_segments=labels, noise=noise)
+                open_ground=settings.open_ground, ground_z=settings.ground_z, points=points,
+                point_segments=labels, noise=noise)
+
+        # thin plates (balcony slabs, parapets) have no thickness as polygons: the building is
+        # closed without them and they come back as blocks (recon.protrusions)
+        plates = thin_plates(planes, members, points, normals) if settings.openings else {}
+        snapped = snapped_soup([p for p in polygons if p.segment not in plates])
+        if plates and not (snapped.report["watertight"] and snapped.report["closure"] == "snapped"):
+            plates, snapped = {}, snapped_soup(polygons)   # not closed without them either: as before
         model, mesh, snapping = snapped.polygons, snapped.mesh, snapped.report
         lap("snapping")
         if settings.openings and snapping["watertight"] and snapping["closure"] == "snapped":
@@ -244,6 +255,14 @@ def _reconstruct(cloud: PointCloud, debug_dir, progress, **params) -> Reconstruc
                 mesh, model = opened.mesh, model_polygons(opened.mesh, snapped.soup)
                 snapping["faces"] = len(mesh.faces)
             snapping["openings"] = opened.report()
+            if plates:
+                # faces of blocks and walls within 3 sigma are one plane
+                protruded = model_protrusions(mesh, plate_pieces(polygons, plates, points, 3 * noise), points,
+                                              normals, noise, reach=3 * noise, spare=np.flatnonzero(labels < 0))
+                if protruded.modeled:
+                    mesh, model = protruded.mesh, model_polygons(protruded.mesh, snapped.soup)
+                    snapping["faces"] = len(mesh.faces)
+                snapping["protrusions"] = protruded.report()
             lap("openings")
     elif settings.snap:
         block = lod1_block(points, resolved["d_max"], settings.ground_z)

@@ -238,11 +238,11 @@ def _edge(box: np.ndarray, flat: np.ndarray, offset: np.ndarray, depth: float, a
               (np.abs(where[:, axis] - position) < reach) & (height > -depth - 3 * sigma) & (height < 3 * sigma))
         edge.reveal = where[on, axis]
     if near.sum() >= CELL_POINTS:
-        edge.position = _best(edge.cost, np.arange(position - reach, position + reach + sigma / 16, sigma / 8))
+        edge.position = best_trial(edge.cost, np.arange(position - reach, position + reach + sigma / 16, sigma / 8))
     return edge
 
 
-def _best(cost, trials: np.ndarray) -> float:
+def best_trial(cost, trials: np.ndarray) -> float:
     """The minimum of ``cost`` over the evenly spaced ``trials``, refined by a parabola."""
     values = cost(trials)
     best = int(np.argmin(values))
@@ -340,7 +340,7 @@ def _joint(members: list, sigma: float) -> int:
     def total(world: np.ndarray) -> np.ndarray:
         return sum(edge.cost(to_local(world)) for _, to_local, edge, _, _, _ in members)
 
-    common = _best(total, trials)
+    common = best_trial(total, trials)
     own = sum(float(edge.cost(np.array([edge.position]))[0]) for _, _, edge, _, _, _ in members)
     if (float(total(np.array([common]))[0]) - own) / sigma ** 2 > chi2.isf(ALIGN_LEVEL, len(members) - 1):
         return 0
@@ -442,41 +442,16 @@ def _with_openings(model: tuple, name: str, plane: Plane, openings: list[tuple[n
     Like ``snap.close._open_face_under`` (a chimney's loop cut into the face under it), but with
     the wall known and all its holes in one triangulation.
     """
-    vertices, faces, groups, objects = model
-    own = [f for f, o in zip(faces, objects) if o == name]
-    rings = boundary_loops(PolygonMesh(vertices, own))     # each as the wall runs it
-    exterior = max(rings, key=lambda r: abs(signed_area(plane.to_2d(vertices[r]))))
-    region = shapely.Polygon(plane.to_2d(vertices[exterior]),
-                             [plane.to_2d(vertices[r]) for r in rings if r is not exterior])
-    if signed_area(plane.to_2d(vertices[exterior])) <= 0 or not region.is_valid:
-        return None
-    loops, taken = [], shapely.Polygon()
+    vertices = model[0]
+    loops = []
     for corners, depth in openings:
-        hole = shapely.Polygon(corners)
-        if not region.contains_properly(hole) or hole.intersects(taken):
-            return None
-        taken = taken.union(hole)
         rim_3d = plane.to_3d(corners)
         loops.append(np.arange(len(vertices), len(vertices) + 4))
         vertices = np.concatenate([vertices, rim_3d, rim_3d - depth * plane.normal])
-    ids = np.concatenate([exterior, *[r for r in rings if r is not exterior], *[loop[::-1] for loop in loops]])
-    ends = np.cumsum([len(exterior), *[len(r) for r in rings if r is not exterior], *[4] * len(loops)]).tolist()
-    flat = plane.to_2d(vertices)
-    pieces = []
-    for piece in convex_pieces(flat[ids], ends):
-        # ear clipping between hole edges in line (aligned sills) leaves zero-length sides and
-        # zero-area slivers: the sides go, the slivers go, what is left must be proper faces
-        ring = np.asarray(drop_cyclic_repeats(ids[piece].tolist()), dtype=np.int64)
-        area = signed_area(flat[ring]) if len(ring) >= 3 else 0.0
-        if area != 0:
-            pieces.append(ring if area > 0 else ring[::-1])
-    if any(len(set(p.tolist())) < len(p) for p in pieces):
+    cut = with_holes((vertices, *model[1:]), name, plane, loops)
+    if cut is None:
         return None
-    keep = [k for k, o in enumerate(objects) if o != name]
-    group = groups[objects.index(name)]
-    faces = [faces[k] for k in keep] + pieces
-    groups = [groups[k] for k in keep] + [group] * len(pieces)
-    objects = [objects[k] for k in keep] + [name] * len(pieces)
+    vertices, faces, groups, objects = cut
     for offset, loop in enumerate(loops):
         heights = vertices[loop, 2]
         label = "door" if heights.min() - bottom <= DOOR_BAND * np.ptp(heights) else "window"
@@ -492,6 +467,48 @@ def _with_openings(model: tuple, name: str, plane: Plane, openings: list[tuple[n
     if not closed_by_index(PolygonMesh(vertices, faces, groups, objects)):
         return None
     return vertices, faces, groups, objects
+
+
+def with_holes(model: tuple, name: str, plane: Plane, loops: list[np.ndarray]) -> tuple | None:
+    """(vertices, faces, groups, objects) with the wall object ``name`` triangulated again round
+    its own rings and the new hole ``loops`` (vertex indices on ``plane``, either way round); None
+    where a loop leaves the wall, crosses another or the pieces are not proper faces. Whatever
+    fills the loops is the caller's to add.
+    """
+    vertices, faces, groups, objects = model
+    own = [f for f, o in zip(faces, objects) if o == name]
+    rings = boundary_loops(PolygonMesh(vertices, own))     # each as the wall runs it
+    exterior = max(rings, key=lambda r: abs(signed_area(plane.to_2d(vertices[r]))))
+    region = shapely.Polygon(plane.to_2d(vertices[exterior]),
+                             [plane.to_2d(vertices[r]) for r in rings if r is not exterior])
+    if signed_area(plane.to_2d(vertices[exterior])) <= 0 or not region.is_valid:
+        return None
+    holes, taken = [], shapely.Polygon()
+    for loop in loops:
+        # the wall runs round a hole clockwise
+        loop = loop if signed_area(plane.to_2d(vertices[loop])) < 0 else loop[::-1]
+        hole = shapely.Polygon(plane.to_2d(vertices[loop]))
+        if not hole.is_valid or not region.contains_properly(hole) or hole.intersects(taken):
+            return None
+        taken = taken.union(hole)
+        holes.append(loop)
+    ids = np.concatenate([exterior, *[r for r in rings if r is not exterior], *holes])
+    ends = np.cumsum([len(exterior), *[len(r) for r in rings if r is not exterior], *map(len, holes)]).tolist()
+    flat = plane.to_2d(vertices)
+    pieces = []
+    for piece in convex_pieces(flat[ids], ends):
+        # ear clipping between hole edges in line (aligned sills) leaves zero-length sides and
+        # zero-area slivers: the sides go, the slivers go, what is left must be proper faces
+        ring = np.asarray(drop_cyclic_repeats(ids[piece].tolist()), dtype=np.int64)
+        area = signed_area(flat[ring]) if len(ring) >= 3 else 0.0
+        if area != 0:
+            pieces.append(ring if area > 0 else ring[::-1])
+    if any(len(set(p.tolist())) < len(p) for p in pieces):
+        return None
+    keep = [k for k, o in enumerate(objects) if o != name]
+    group = groups[objects.index(name)]
+    return (vertices, [faces[k] for k in keep] + pieces, [groups[k] for k in keep] + [group] * len(pieces),
+            [objects[k] for k in keep] + [name] * len(pieces))
 
 
 def wall_candidates(plane: Plane, outline: shapely.Geometry, points: np.ndarray, normals: np.ndarray | None,
