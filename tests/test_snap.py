@@ -289,6 +289,39 @@ def test_resnap_after_moving_a_vertex_recloses_locally_and_leaves_the_rest_alone
     assert np.linalg.norm(soup.positions()[partners[:, 0]] - soup.positions()[partners[:, 1]], axis=1).max() < 1e-6
 
 
+def test_resnap_on_the_neighbourhood_alone_equals_the_resnap_over_the_whole_soup():
+    """resnap copies only the polygons around the edit into a soup of its own; the search, the
+    pruning and the solve there must give what they give over the whole soup."""
+    import dataclasses
+    from snapwright.snap.snapping import edit_scope, resnap, resnap_settings
+    diagonal = np.sqrt(4 ** 2 + 3 ** 2 + 2 ** 2)
+    settings = SnapSettings(r_max=0.04 * diagonal, length_unit=diagonal / 30)
+    boxes = []
+    for k, shift in enumerate([0.0, 50.0, 100.0]):
+        for p in box_soup(gap=0.08, seed=k):
+            plane = p.plane.__class__(p.plane.normal, p.plane.offset + shift * p.plane.normal[0])
+            boxes.append(PlanarPolygon(plane, plane.to_2d(p.plane.to_3d(p.exterior) + [shift, 0, 0]), [],
+                                       p.segment + 5 * k))
+    soup = Soup.from_polygons(boxes)
+    matches = snap(soup, settings).matches
+    top = 9                                      # the middle box's roof
+    corner = int(np.flatnonzero(soup.polygon == top)[1])
+    soup.xy[corner] += [0.1, 0.12]
+    whole = dataclasses.replace(soup, origins=soup.origins.copy(), axes1=soup.axes1.copy(),
+                                axes2=soup.axes2.copy(), xy=soup.xy.copy())
+    others = ~np.isin(soup.polygon, np.arange(5, 10))
+    before = soup.positions()
+    local = resnap(soup, matches, np.array([top]), settings)
+    assert local.report["polygons"] == 5         # the middle box alone was copied and snapped
+    assert np.array_equal(soup.positions()[others], before[others])
+    assert local.report["largest_gap"] < 1e-6 and np.linalg.norm(soup.positions()[corner] - before[corner]) > 0.05
+    active, frozen, fixed = edit_scope(whole, whole.positions(), matches, np.array([top]), settings.r_max)
+    reference = snap(whole, resnap_settings(settings), active=active, frozen=frozen, fixed=fixed)
+    assert local.matches.key() == reference.matches.key()
+    assert local.report["rounds"] == reference.report["rounds"]
+    assert np.abs(soup.positions() - whole.positions()).max() < 1e-9
+
+
 @pytest.mark.parametrize("extension", [".obj", ".ply"])
 def test_written_model_is_watertight_by_its_indices(tmp_path, extension):
     import json

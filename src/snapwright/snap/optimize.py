@@ -18,14 +18,20 @@ planar at every step.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import spsolve
+from threadpoolctl import ThreadpoolController
 
 from snapwright.snap.search import Matches
 from snapwright.snap.soup import Soup, cross
+
+
+# Up to this many unknowns the normal equations are solved as dense matrices.
+DENSE_UNKNOWNS = 600
 
 
 @dataclass(frozen=True)
@@ -50,6 +56,8 @@ class _System:
         self.vals: list[np.ndarray] = []
         self.residuals: list[np.ndarray] = []
         self.row_count = 0
+        # point terms by rows per term (m): each group costs one evaluation, however many terms
+        self.points: dict[int, list[tuple[np.ndarray, np.ndarray, np.ndarray]]] = {}
 
     def new_rows(self, residuals: np.ndarray) -> np.ndarray:
         """Register (B, m) residuals; returns their (B, m) row numbers."""
@@ -67,25 +75,31 @@ class _System:
 
     def point(self, rows: np.ndarray, matrix: np.ndarray, vertices: np.ndarray) -> None:
         """Add ``matrix`` (B, m, 3) times the Jacobian of the positions of ``vertices`` (B,)."""
+        self.points.setdefault(matrix.shape[1], []).append((rows, matrix, vertices))
+
+    def _add_points(self) -> None:
+        for group in self.points.values():
+            self._point(*(np.concatenate(parts) for parts in zip(*group)))
+        self.points = {}
+
+    def _point(self, rows: np.ndarray, matrix: np.ndarray, vertices: np.ndarray) -> None:
         soup = self.soup
         polygon = soup.polygon[vertices]
         # the motion of polygon i turns about its own origin o_i: lever arms stay short even in
         # georeferenced coordinates, which keeps the linearization close to the rigid update
         x = self.positions[vertices] - soup.origins[polygon]
-        # d(c x x)/dc = -[x]_x
-        skew = np.zeros((len(x), 3, 3))
-        skew[:, 0, 1], skew[:, 0, 2], skew[:, 1, 2] = -x[:, 2], x[:, 1], -x[:, 0]
-        skew[:, 1, 0], skew[:, 2, 0], skew[:, 2, 1] = x[:, 2], -x[:, 1], x[:, 0]
-        by_c = -matrix @ skew
-        k = np.arange(3)
-        self.entries(rows[..., None], 6 * polygon[:, None, None] + k, by_c)
-        self.entries(rows[..., None], 6 * polygon[:, None, None] + 3 + k, matrix)
-        column = self.vertex_column0 + 2 * vertices[:, None]
-        self.entries(rows, column, np.einsum("bmk,bk->bm", matrix, soup.axes1[polygon]))
-        self.entries(rows, column + 1, np.einsum("bmk,bk->bm", matrix, soup.axes2[polygon]))
+        # d(c x x)/dc = -[x]_x, and a row m times -[x]_x is x x m
+        by_c = cross(x[:, None, :], matrix)
+        vertex_column = self.vertex_column0 + 2 * vertices[:, None]
+        # one block of 8 columns per row: c, cbar, the vertex's two frame coordinates
+        columns = np.concatenate([6 * polygon[:, None] + np.arange(6), vertex_column, vertex_column + 1], axis=1)
+        values = np.concatenate([by_c, matrix, np.einsum("bmk,bk->bm", matrix, soup.axes1[polygon])[..., None],
+                                 np.einsum("bmk,bk->bm", matrix, soup.axes2[polygon])[..., None]], axis=2)
+        self.entries(rows[..., None], columns[:, None, :], values)
 
     def solve(self, free: np.ndarray | None = None, damping: float = 1e-9) -> np.ndarray:
         """The least-squares step; ``free`` (unknowns,) bool solves for those only (others stay 0)."""
+        self._add_points()
         delta = np.zeros(self.unknowns)
         if not self.rows:
             return delta
@@ -100,15 +114,34 @@ class _System:
             cols = number[cols]
             keep = cols >= 0
             rows, cols, vals = rows[keep], cols[keep], vals[keep]
-        jacobian = sp.csr_matrix((vals, (rows, cols)), shape=(self.row_count, len(columns)))
         residual = np.concatenate(self.residuals)
+        if len(columns) <= DENSE_UNKNOWNS:
+            # a re-snap's neighbourhood or a single building: dense algebra costs less than
+            # building the sparse matrices
+            jacobian = np.bincount(rows * len(columns) + cols, weights=vals,
+                                   minlength=self.row_count * len(columns)).reshape(self.row_count, len(columns))
+            # BLAS threads cost more to wake than matrices this small take, far more on a busy machine
+            with _blas().limit(limits=1, user_api="blas"):
+                normal = jacobian.T @ jacobian
+                normal[np.diag_indices_from(normal)] += _damping(normal.diagonal(), damping)
+                delta[columns] = -np.linalg.solve(normal, jacobian.T @ residual)
+            return delta
+        jacobian = sp.csr_matrix((vals, (rows, cols)), shape=(self.row_count, len(columns)))
         normal = (jacobian.T @ jacobian).tocsc()
-        diagonal = normal.diagonal()
-        # Levenberg damping: the rotation of a polygon about its own normal, undone by its 2D
-        # coordinates, is a null direction of the energy
-        normal = normal + sp.diags(damping * max(diagonal.max(), 1e-300) + damping * diagonal + 1e-300)
+        normal = normal + sp.diags(_damping(normal.diagonal(), damping))
         delta[columns] = -spsolve(normal, jacobian.T @ residual)
         return delta
+
+
+@functools.cache
+def _blas() -> ThreadpoolController:
+    return ThreadpoolController()
+
+
+def _damping(diagonal: np.ndarray, damping: float) -> np.ndarray:
+    """Levenberg damping added to the normal equations' diagonal: the rotation of a polygon about
+    its own normal, undone by its 2D coordinates, is a null direction of the energy."""
+    return damping * max(diagonal.max(), 1e-300) + damping * diagonal + 1e-300
 
 
 def gauss_newton_step(soup: Soup, matches: Matches, weights: Weights, length_unit: float,
@@ -177,7 +210,7 @@ def gauss_newton_step(soup: Soup, matches: Matches, weights: Weights, length_uni
     system.point(rows, np.broadcast_to(np.eye(3), (len(everyone), 3, 3)) * (s_cur * scale), everyone)
 
     window = np.sin(np.radians(weights.right_angle_window_degrees))
-    pairs = _adjacent_polygons(soup, matches)
+    pairs = matches.polygon_pairs(soup)
     if frozen is not None and len(pairs):
         pairs = pairs[~(frozen[pairs[:, 0]] & frozen[pairs[:, 1]])]
     if len(pairs):
@@ -218,46 +251,50 @@ def gauss_newton_step(soup: Soup, matches: Matches, weights: Weights, length_uni
     return apply_motion(soup, delta, positions)
 
 
-def _adjacent_polygons(soup: Soup, matches: Matches) -> np.ndarray:
-    pairs = [np.column_stack([soup.polygon[matches.vv[:, 0]], soup.polygon[matches.vv[:, 1]]]),
-             np.column_stack([soup.polygon[matches.ve[:, 0]], soup.polygon[matches.ve[:, 1]]]),
-             np.column_stack([soup.polygon[matches.vf[:, 0]], matches.vf[:, 1]])]
-    pairs = np.sort(np.concatenate(pairs), axis=1)
-    pairs = pairs[pairs[:, 0] != pairs[:, 1]]
-    return np.unique(pairs, axis=0) if len(pairs) else pairs.reshape(0, 2)
-
-
 def apply_motion(soup: Soup, delta: np.ndarray, before: np.ndarray) -> float:
     """Move frames by the helical motions in ``delta`` and vertices by their 2D steps."""
     motion = delta[: 6 * soup.polygon_count].reshape(-1, 6)
-    for index in np.flatnonzero(np.any(motion != 0, axis=1)):
-        c, cbar = motion[index, :3], motion[index, 3:]
-        rotation, translation = helical_motion(c, cbar)
-        soup.origins[index] = soup.origins[index] + translation   # the turn is about the origin itself
-        soup.axes1[index] = rotation @ soup.axes1[index]
-        soup.axes2[index] = rotation @ soup.axes2[index]
+    index = np.flatnonzero(np.any(motion != 0, axis=1))
+    if len(index):
+        rotation, translation = helical_motions(motion[index, :3], motion[index, 3:])
+        soup.origins[index] += translation   # the turn is about the origin itself
+        axes1 = np.einsum("nij,nj->ni", rotation, soup.axes1[index])
+        axes2 = np.einsum("nij,nj->ni", rotation, soup.axes2[index])
         # re-orthonormalize against round-off accumulating over many iterations
-        soup.axes1[index] /= np.linalg.norm(soup.axes1[index])
-        soup.axes2[index] -= (soup.axes2[index] @ soup.axes1[index]) * soup.axes1[index]
-        soup.axes2[index] /= np.linalg.norm(soup.axes2[index])
+        axes1 /= np.linalg.norm(axes1, axis=1, keepdims=True)
+        axes2 -= np.einsum("ij,ij->i", axes2, axes1)[:, None] * axes1
+        axes2 /= np.linalg.norm(axes2, axis=1, keepdims=True)
+        soup.axes1[index], soup.axes2[index] = axes1, axes2
     soup.xy += delta[6 * soup.polygon_count:].reshape(-1, 2)
     after = soup.positions()
     return float(np.max(np.linalg.norm(after - before, axis=1))) if len(after) else 0.0
 
 
 def helical_motion(c: np.ndarray, cbar: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The rigid motion x -> R x + t whose velocity field at the start is cbar + c x x.
+    """The rigid motion x -> R x + t whose velocity field at the start is cbar + c x x."""
+    rotation, translation = helical_motions(np.asarray(c, dtype=np.float64)[None],
+                                            np.asarray(cbar, dtype=np.float64)[None])
+    return rotation[0], translation[0]
+
+
+def helical_motions(c: np.ndarray, cbar: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(n, 3, 3) R and (n, 3) t of the rigid motions x -> R x + t whose velocity fields at the
+    start are cbar + c x x ((n, 3) each).
 
     The screw axis has direction c / |c|, passes through (c x cbar) / |c|^2, rotates by |c| and
-    advances by the pitch (c . cbar) / |c|^2 times the angle.
+    advances by the pitch (c . cbar) / |c|^2 times the angle; a motion without turn translates.
     """
-    angle = float(np.linalg.norm(c))
-    if angle < 1e-12:
-        return np.eye(3), cbar.copy()
-    axis = c / angle
-    point = cross(c, cbar) / angle ** 2
-    pitch = float(c @ cbar) / angle ** 2
-    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
-    rotation = np.eye(3) + np.sin(angle) * k + (1 - np.cos(angle)) * (k @ k)
-    translation = point - rotation @ point + pitch * angle * axis
+    angle = np.linalg.norm(c, axis=1)
+    turns = angle >= 1e-12
+    safe = np.where(turns, angle, 1.0)
+    axis = c / safe[:, None]
+    point = cross(c, cbar) / (safe ** 2)[:, None]
+    pitch = np.einsum("ij,ij->i", c, cbar) / safe ** 2
+    k = np.zeros((len(c), 3, 3))
+    k[:, 0, 1], k[:, 0, 2], k[:, 1, 2] = -axis[:, 2], axis[:, 1], -axis[:, 0]
+    k[:, 1, 0], k[:, 2, 0], k[:, 2, 1] = axis[:, 2], -axis[:, 1], axis[:, 0]
+    rotation = np.eye(3) + np.sin(angle)[:, None, None] * k + (1 - np.cos(angle))[:, None, None] * (k @ k)
+    translation = point - np.einsum("nij,nj->ni", rotation, point) + (pitch * angle)[:, None] * axis
+    rotation[~turns] = np.eye(3)
+    translation[~turns] = cbar[~turns]
     return rotation, translation

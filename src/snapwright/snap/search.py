@@ -19,8 +19,9 @@ from scipy.spatial import cKDTree
 
 from snapwright.snap.soup import Soup, cross
 
-PARALLEL_SINE = np.sin(np.radians(2.0))
-MAX_EDGE_SAMPLES = 256   # per edge: keeps an absurdly small r_max from exhausting memory   # planes closer than this in angle have no stable intersection line
+PARALLEL_SINE = np.sin(np.radians(2.0))   # planes closer than this in angle have no stable intersection line
+MAX_EDGE_SAMPLES = 256    # per edge: keeps an absurdly small r_max from exhausting memory
+BLOCK_PAIRS = 1 << 20     # element pairs a vectorized search holds at once (bounds its memory)
 
 
 @dataclass
@@ -45,7 +46,7 @@ class Matches:
             both = np.concatenate([a, b])
             if symmetric:
                 both = np.sort(both, axis=1)
-            return np.unique(both, axis=0) if len(both) else both
+            return unique_rows(both)
         return Matches(union(self.vv, other.vv, True), union(self.ve, other.ve), union(self.vf, other.vf),
                        union(self.ee, other.ee, True))
 
@@ -62,6 +63,29 @@ class Matches:
         return Matches(self.vv[~vertices[self.vv].any(axis=1)],
                        self.ve[~(vertices[self.ve[:, 0]] | edge_hit[self.ve[:, 1]])],
                        self.vf[~vertices[self.vf[:, 0]]], np.zeros((0, 2), np.int64))
+
+    def row_polygons(self, soup) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The two polygons of every vv, ve and vf row ((K, 2) each; an edge is its polygon's)."""
+        return (soup.polygon[self.vv], soup.polygon[self.ve],
+                np.column_stack([soup.polygon[self.vf[:, 0]], self.vf[:, 1]]))
+
+    def polygon_pairs(self, soup) -> np.ndarray:
+        """(K, 2) the distinct pairs (low, high) of different polygons that a match ties."""
+        pairs = np.sort(np.concatenate(self.row_polygons(soup)), axis=1)
+        return unique_rows(pairs[pairs[:, 0] != pairs[:, 1]])
+
+    def split(self, soup, polygons: np.ndarray) -> tuple["Matches", "Matches"]:
+        """(the matches with every element in ``polygons`` ((P,) bool), the others)."""
+        inside = [polygons[rows].all(axis=1) for rows in self.row_polygons(soup)]
+        empty = np.zeros((0, 2), np.int64)
+        return (Matches(*(a[keep] for a, keep in zip((self.vv, self.ve, self.vf), inside)), empty),
+                Matches(*(a[~keep] for a, keep in zip((self.vv, self.ve, self.vf), inside)), empty))
+
+    def renumbered(self, vertices: np.ndarray, polygons: np.ndarray) -> "Matches":
+        """The matches with vertex (and edge) v named vertices[v] and face f polygons[f]."""
+        return Matches(vertices[self.vv], vertices[self.ve],
+                       np.column_stack([vertices[self.vf[:, 0]], polygons[self.vf[:, 1]]]).reshape(-1, 2),
+                       vertices[self.ee])
 
     def without_vertices(self, soup, vertices: np.ndarray) -> tuple["Matches", int]:
         """These matches less every one involving the given vertices or their edges."""
@@ -85,25 +109,33 @@ def boundary_distances(soup: Soup, polygons: np.ndarray | None = None) -> np.nda
     result = np.full(soup.vertex_count, np.inf)
     order = np.argsort(soup.polygon, kind="stable")
     bounds = np.searchsorted(soup.polygon[order], np.arange(soup.polygon_count + 1))
-    for index in (range(soup.polygon_count) if polygons is None else polygons):
-        members = order[bounds[index]:bounds[index + 1]]
-        a = soup.xy[members]                          # edge starts
-        b = soup.xy[soup.succ[members]]               # edge ends
-        p = soup.xy[members]
-        d = _point_segment_distances(p, a, b)         # (k vertices, k edges)
-        incident = (members[:, None] == members[None, :]) | (members[:, None] == soup.succ[members][None, :])
-        d[incident] = np.inf
-        result[members] = d.min(axis=1) if len(members) else np.inf
+    polygons = np.arange(soup.polygon_count) if polygons is None else np.asarray(polygons, dtype=np.int64)
+    polygons = polygons[bounds[polygons + 1] > bounds[polygons]]
+    squares = (bounds[polygons + 1] - bounds[polygons]) ** 2
+    # every (vertex, edge) pair within a polygon, for blocks of polygons at once
+    block_of = np.cumsum(squares) // BLOCK_PAIRS
+    for block in np.unique(block_of):
+        mine = polygons[block_of == block]
+        first, count = bounds[mine], bounds[mine + 1] - bounds[mine]
+        pairs = count * count
+        sizes = np.repeat(count, count)                    # each vertex's run: one pair per edge
+        owner = np.repeat(np.arange(len(mine)), pairs)
+        local = np.arange(int(pairs.sum())) - np.repeat(np.cumsum(pairs) - pairs, pairs)
+        vertex = order[first[owner] + local // count[owner]]
+        edge = order[first[owner] + local % count[owner]]
+        d = _point_segment_distances(soup.xy[vertex], soup.xy[edge], soup.xy[soup.succ[edge]])
+        d[(edge == vertex) | (soup.succ[edge] == vertex)] = np.inf
+        runs = np.cumsum(sizes) - sizes
+        result[vertex[runs]] = np.minimum.reduceat(d, runs)
     return result
 
 
 def _point_segment_distances(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """(n, m) distances of n points to m segments a-b (any dimension)."""
+    """Distances of points p to segments a-b, row by row (any dimension)."""
     ab = b - a
     length2 = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300)
-    t = np.clip(np.einsum("nmd,md->nm", p[:, None, :] - a[None, :, :], ab) / length2, 0.0, 1.0)
-    foot = a[None, :, :] + t[..., None] * ab[None, :, :]
-    return np.linalg.norm(p[:, None, :] - foot, axis=-1)
+    t = np.clip(np.einsum("ij,ij->i", p - a, ab) / length2, 0.0, 1.0)
+    return np.linalg.norm(p - (a + t[:, None] * ab), axis=-1)
 
 
 def intersection_lines(soup: Soup, first: np.ndarray, second: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -181,6 +213,35 @@ def search_radii(soup: Soup, positions: np.ndarray, r_max: float, pairs: np.ndar
     return Radii(r, np.maximum(r, np.minimum(closest, r_max)))
 
 
+def polygon_boxes(soup: Soup, positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(P, 3) lowest and (P, 3) highest corner of every polygon's axis-aligned box."""
+    lo = np.full((soup.polygon_count, 3), np.inf)
+    hi = np.full((soup.polygon_count, 3), -np.inf)
+    if soup.vertex_count:
+        # sorted by polygon, one reduceat per bound (ufunc.at costs ten times more)
+        order = np.argsort(soup.polygon, kind="stable")
+        owner = soup.polygon[order]
+        starts = np.flatnonzero(np.concatenate([[True], owner[1:] != owner[:-1]]))
+        lo[owner[starts]] = np.minimum.reduceat(positions[order], starts)
+        hi[owner[starts]] = np.maximum.reduceat(positions[order], starts)
+    return lo, hi
+
+
+def polygons_in_reach(soup: Soup, positions: np.ndarray, active: np.ndarray, r_max: float) -> np.ndarray:
+    """The polygons a search around ``active`` (V,) bool can find partners in (ascending).
+
+    Every partner of an active element lies within r_max of it, and the extended radius of that
+    partner looks r_max further: only polygons whose box comes within 2 r_max of the active
+    vertices' box matter (a box, so that long edges count).
+    """
+    reach = positions[active]
+    if not len(reach):
+        return np.zeros(0, np.int64)
+    lo, hi = polygon_boxes(soup, positions)
+    low, high = reach.min(axis=0) - 2 * r_max, reach.max(axis=0) + 2 * r_max
+    return np.flatnonzero(np.all((hi >= low) & (lo <= high), axis=1))
+
+
 def find_matches(soup: Soup, r_max: float, active: np.ndarray | None = None) -> tuple[Matches, Radii]:
     """All vertex-vertex, vertex-edge and vertex-face matches (before pruning), and the radii.
 
@@ -189,20 +250,7 @@ def find_matches(soup: Soup, r_max: float, active: np.ndarray | None = None) -> 
     """
     positions = soup.positions()
     tree = cKDTree(positions)
-    involved = None
-    if active is not None:
-        # every partner of an active element lies within r_max of it: only polygons whose box
-        # comes that close to the active vertices matter (a box, so that long edges count)
-        lo = np.full((soup.polygon_count, 3), np.inf)
-        hi = np.full((soup.polygon_count, 3), -np.inf)
-        np.minimum.at(lo, soup.polygon, positions)
-        np.maximum.at(hi, soup.polygon, positions)
-        reach = positions[active]
-        if len(reach):
-            low, high = reach.min(axis=0) - 2 * r_max, reach.max(axis=0) + 2 * r_max
-            involved = np.flatnonzero(np.all((hi >= low) & (lo <= high), axis=1))
-        else:
-            involved = np.zeros(0, np.int64)
+    involved = None if active is None else polygons_in_reach(soup, positions, active, r_max)
     pairs = close_pairs(soup, positions, r_max, tree)
     radii = search_radii(soup, positions, r_max, pairs, involved)
     vv = _vertex_vertex(soup, positions, radii, pairs, active)
@@ -246,10 +294,9 @@ def _vertex_edge(soup, positions, radii, r_max, active, involved=None) -> np.nda
     # (samples are r_max apart, or fewer on very long edges)
     lengths = np.linalg.norm(positions[soup.succ] - positions, axis=1)
     spacing = max(r_max, float(lengths.max()) / MAX_EDGE_SAMPLES if len(lengths) else r_max)
-    hits = cKDTree(samples).query_ball_point(positions[queried], r_max + spacing / 2, return_sorted=False)
-    vertex = np.repeat(queried, [len(h) for h in hits])
-    edge = sample_edge[np.concatenate([np.asarray(h, dtype=np.int64) for h in hits])] if len(vertex) else vertex
-    pairs = np.unique(np.column_stack([vertex, edge]), axis=0)
+    hits = cKDTree(positions[queried]).sparse_distance_matrix(cKDTree(samples), r_max + spacing / 2,
+                                                             output_type="ndarray")
+    pairs = unique_rows(np.column_stack([queried[hits["i"]], sample_edge[hits["j"]]]).astype(np.int64))
     v, e = pairs[:, 0], pairs[:, 1]
     keep = soup.polygon[v] != soup.polygon[e]
     if active is not None:
@@ -279,34 +326,47 @@ def _vertex_edge(soup, positions, radii, r_max, active, involved=None) -> np.nda
 
 
 def _vertex_face(soup, positions, radii, r_max, vv, ve, active, involved=None) -> np.ndarray:
-    """Vertices whose projection falls inside another polygon within r(p) of its plane."""
+    """Vertices whose projection falls inside another polygon within r(p) of its plane, as
+    (vertex, face) rows ordered by face, then vertex."""
+    empty = np.zeros((0, 2), np.int64)
     if soup.polygon_count == 0:
-        return np.zeros((0, 2), np.int64)
-    lo = np.full((soup.polygon_count, 3), np.inf)
-    hi = np.full((soup.polygon_count, 3), -np.inf)
-    np.minimum.at(lo, soup.polygon, positions)
-    np.maximum.at(hi, soup.polygon, positions)
-    already = set(zip(vv[:, 0].tolist(), soup.polygon[vv[:, 1]].tolist()))
-    already |= set(zip(vv[:, 1].tolist(), soup.polygon[vv[:, 0]].tolist()))
-    already |= set(zip(ve[:, 0].tolist(), soup.polygon[ve[:, 1]].tolist()))
+        return empty
+    lo, hi = polygon_boxes(soup, positions)
     candidates = np.flatnonzero(radii.r > 0) if active is None else np.flatnonzero((radii.r > 0) & active)
-    result = []
-    for face in (range(soup.polygon_count) if involved is None else involved):
-        near = candidates[np.all((positions[candidates] >= lo[face] - radii.r[candidates, None])
-                                 & (positions[candidates] <= hi[face] + radii.r[candidates, None]), axis=1)]
-        near = near[soup.polygon[near] != face]
-        near = near[same_side(soup, soup.polygon[near], np.full(len(near), face))]
-        if not len(near):
-            continue
-        near = near[_plane_distance(soup, np.full(len(near), face), positions[near]) <= radii.r[near]]
-        if not len(near):
-            continue
-        flat = soup.to_frame(face, positions[near])
-        inside = shapely.contains_xy(soup.shape(face), flat[:, 0], flat[:, 1])
-        for vertex in near[inside]:
-            if (int(vertex), face) not in already:
-                result.append((int(vertex), face))
-    return np.array(result, dtype=np.int64).reshape(-1, 2)
+    faces = np.arange(soup.polygon_count) if involved is None else np.asarray(involved, dtype=np.int64)
+    if not len(candidates) or not len(faces):
+        return empty
+    # the candidates within r(p) of each face's box, face block by face block to bound the memory
+    point, reach = positions[candidates][:, None, :], radii.r[candidates, None, None]
+    vertex, face = [], []
+    block = max(1, BLOCK_PAIRS // len(candidates))
+    for first in range(0, len(faces), block):
+        chunk = faces[first:first + block]
+        near = np.all((point >= lo[chunk] - reach) & (point <= hi[chunk] + reach), axis=2)
+        which_face, which_vertex = np.nonzero(near.T)
+        vertex.append(candidates[which_vertex])
+        face.append(chunk[which_face])
+    vertex, face = np.concatenate(vertex), np.concatenate(face)
+    keep = soup.polygon[vertex] != face
+    vertex, face = vertex[keep], face[keep]
+    keep = same_side(soup, soup.polygon[vertex], face)
+    vertex, face = vertex[keep], face[keep]
+    keep = _plane_distance(soup, face, positions[vertex]) <= radii.r[vertex]
+    vertex, face = vertex[keep], face[keep]
+    if not len(vertex):
+        return empty
+    local = positions[vertex] - soup.origins[face]
+    x = np.einsum("ij,ij->i", local, soup.axes1[face])
+    y = np.einsum("ij,ij->i", local, soup.axes2[face])
+    tested, slot = np.unique(face, return_inverse=True)
+    inside = shapely.contains_xy(soup.shapes(tested)[slot], x, y)
+    vertex, face = vertex[inside], face[inside]
+    # a vertex already matched to a vertex or an edge of the face's polygon needs no face match
+    matched = np.concatenate([vv[:, 0] * soup.polygon_count + soup.polygon[vv[:, 1]],
+                              vv[:, 1] * soup.polygon_count + soup.polygon[vv[:, 0]],
+                              ve[:, 0] * soup.polygon_count + soup.polygon[ve[:, 1]]])
+    keep = ~np.isin(vertex * soup.polygon_count + face, matched)
+    return np.column_stack([vertex[keep], face[keep]]).astype(np.int64).reshape(-1, 2)
 
 
 def edge_edge_matches(soup: Soup, vv: np.ndarray, ve: np.ndarray) -> np.ndarray:
@@ -333,6 +393,19 @@ def edge_edge_matches(soup: Soup, vv: np.ndarray, ve: np.ndarray) -> np.ndarray:
         return np.zeros((0, 2), np.int64)
     first, second, reason = np.concatenate(firsts), np.concatenate(seconds), np.concatenate(reasons)
     low, high = np.minimum(first, second), np.maximum(first, second)
-    ties = np.unique(np.column_stack([low, high, reason]), axis=0)
-    pairs, count = np.unique(ties[:, :2], axis=0, return_counts=True)
+    ties = unique_rows(np.column_stack([low, high, reason]))
+    pairs, count = unique_rows(ties[:, :2], return_counts=True)
     return pairs[count >= 2].astype(np.int64)
+
+
+def unique_rows(rows: np.ndarray, return_counts: bool = False):
+    """``np.unique(rows, axis=0)`` (and the counts) for (K, m) integer rows, by one lexsort:
+    numpy's row-wise unique sorts a structured view, which costs more than the whole search
+    around an edit."""
+    if not len(rows):
+        return (rows, np.zeros(0, np.int64)) if return_counts else rows
+    ordered = rows[np.lexsort(rows.T[::-1])]
+    first = np.concatenate([[True], np.any(ordered[1:] != ordered[:-1], axis=1)])
+    if return_counts:
+        return ordered[first], np.diff(np.append(np.flatnonzero(first), len(rows)))
+    return ordered[first]

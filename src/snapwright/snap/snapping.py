@@ -7,12 +7,12 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+import shapely
 from scipy.spatial import cKDTree
 
-from snapwright.geometry import signed_area
 from snapwright.snap.optimize import Weights, gauss_newton_step
 from snapwright.snap.prune import global_prune, local_prune, vertex_edge_distance
-from snapwright.snap.search import Matches, find_matches
+from snapwright.snap.search import Matches, find_matches, polygons_in_reach
 from snapwright.snap.soup import Soup
 
 # A final pass with the snapping weight raised this much closes the gaps the data terms leave open
@@ -74,7 +74,13 @@ def snap(soup: Soup, settings: SnapSettings, active: np.ndarray | None = None,
             if moved < tolerance:
                 break
         seconds["optimization"] += time.perf_counter() - clock
-        settled, previous = moved < tolerance, matches.key()
+        kept = matches.key()
+        # the steps refused what the search found again and converged where the last round
+        # left off: every further round would repeat this one
+        repeated = kept == previous
+        settled, previous = moved < tolerance, kept
+        if settled and repeated:
+            break
     clock = time.perf_counter()
     closing = Weights(settings.weights.snap * CLOSING_WEIGHT, settings.weights.ref, settings.weights.perp,
                       settings.weights.cur, settings.weights.right_angle_window_degrees)
@@ -122,20 +128,53 @@ def resnap(soup: Soup, matches: Matches, changed: np.ndarray, settings: SnapSett
     """Snap again after an edit of the polygons ``changed`` (indices), searching only near them.
 
     Vertices within 2 r_max of a changed polygon are searched and pruned anew; matches elsewhere
-    are kept; polygons without such a vertex do not move.
+    are kept; polygons without such a vertex do not move. Only the neighbourhood (see
+    :func:`neighbourhood`) takes part, as a soup of its own: the cost of a re-snap does not grow
+    with the model. ``report["polygons"]`` counts the neighbourhood's polygons.
     """
-    changed = np.asarray(changed, dtype=np.int64)
     positions = soup.positions()
-    seeds = np.flatnonzero(np.isin(soup.polygon, changed))
+    active, frozen, fixed = edit_scope(soup, positions, matches, changed, settings.r_max)
+    # the snap runs on the neighbourhood as a soup of its own, so that no step of it costs what
+    # the whole model costs; numbered in the same order, it finds and solves exactly the same
+    part = soup.part(neighbourhood(soup, positions, active, ~frozen, fixed, settings.r_max))
+    held, elsewhere = fixed.split(soup, part.polygon_number >= 0)
+    state = snap(part.soup, resnap_settings(settings), active=active[part.vertices], frozen=frozen[part.polygons],
+                 fixed=held.renumbered(part.vertex_number, part.polygon_number))
+    part.write_back(soup)
+    result = state.matches.renumbered(part.vertices, part.polygons) | elsewhere
+    # largest_gap stays the neighbourhood's: nothing else moved
+    report = {**state.report, "matches": result.counts(), "polygons": len(part.polygons)}
+    return SnapState(soup, result, report)
+
+
+def edit_scope(soup: Soup, positions: np.ndarray, matches: Matches, changed: np.ndarray,
+               r_max: float) -> tuple[np.ndarray, np.ndarray, Matches]:
+    """What a re-snap after an edit of the polygons ``changed`` works on: (V,) bool the vertices
+    within 2 r_max of them (searched and pruned anew), (P,) bool the polygons without such a
+    vertex (frozen), and the matches kept (those with no element at an active vertex)."""
+    seeds = np.flatnonzero(np.isin(soup.polygon, np.asarray(changed, dtype=np.int64)))
     active = np.zeros(soup.vertex_count, dtype=bool)
     if len(seeds):
-        near = cKDTree(positions).query_ball_point(positions[seeds], 2 * settings.r_max, return_sorted=False)
+        near = cKDTree(positions).query_ball_point(positions[seeds], 2 * r_max, return_sorted=False)
         active[np.concatenate([np.asarray(n, dtype=np.int64) for n in near])] = True
     frozen = np.ones(soup.polygon_count, dtype=bool)
     frozen[soup.polygon[active]] = False
-    # an edit moves little: a few steps per round suffice, the next round continues from there
-    local = dataclasses.replace(settings, steps=min(settings.steps, RESNAP_STEPS))
-    return snap(soup, local, active=active, frozen=frozen, fixed=matches.apart_from(soup, active))
+    return active, frozen, matches.apart_from(soup, active)
+
+
+def resnap_settings(settings: SnapSettings) -> SnapSettings:
+    """An edit moves little: a few steps per round suffice, the next round continues from there."""
+    return dataclasses.replace(settings, steps=min(settings.steps, RESNAP_STEPS))
+
+
+def neighbourhood(soup: Soup, positions: np.ndarray, active: np.ndarray, moving: np.ndarray, fixed: Matches,
+                  r_max: float) -> np.ndarray:
+    """The polygons a re-snap around ``active`` (V,) bool reads (ascending): those the search can
+    find partners in, the ``moving`` (P,) bool ones, and every polygon a kept match ties to a
+    moving one (pruning follows those chains, the optimizer holds those partners where they are)."""
+    pairs = fixed.polygon_pairs(soup)
+    tied = np.r_[pairs[moving[pairs[:, 0]], 1], pairs[moving[pairs[:, 1]], 0]]
+    return np.union1d(np.union1d(polygons_in_reach(soup, positions, active, r_max), tied), np.flatnonzero(moving))
 
 
 def safe_step(soup: Soup, matches: Matches, weights: Weights, length_unit: float,
@@ -153,9 +192,9 @@ def safe_step(soup: Soup, matches: Matches, weights: Weights, length_unit: float
         saved = (soup.origins.copy(), soup.axes1.copy(), soup.axes2.copy(), soup.xy.copy())
         before = soup.positions()
         moved = gauss_newton_step(soup, matches, weights, length_unit, frozen, anchor)
-        moving = range(soup.polygon_count) if frozen is None else np.flatnonzero(~frozen)
-        broken = [i for i in moving if not _intact(soup, i, saved[3])]
-        if not broken:
+        moving = np.arange(soup.polygon_count) if frozen is None else np.flatnonzero(~frozen)
+        broken = moving[~_intact(soup, moving, saved[3])]
+        if not len(broken):
             return moved, matches, dropped
         displacement = np.linalg.norm(soup.positions() - before, axis=1)
         soup.origins[:], soup.axes1[:], soup.axes2[:], soup.xy[:] = saved
@@ -167,13 +206,11 @@ def safe_step(soup: Soup, matches: Matches, weights: Weights, length_unit: float
     return 0.0, matches, dropped
 
 
-def _intact(soup: Soup, polygon: int, xy_before: np.ndarray) -> bool:
-    """Is the polygon still a valid region with the orientation it had?"""
-    shape = soup.shape(polygon)
-    if not shape.is_valid or shape.area <= 0:
-        return False
-    ring = soup.rings_of(polygon)[0]
-    return signed_area(soup.xy[ring]) * signed_area(xy_before[ring]) > 0
+def _intact(soup: Soup, polygons: np.ndarray, xy_before: np.ndarray) -> np.ndarray:
+    """Which of ``polygons`` are still valid regions with the orientation they had?"""
+    shapes = soup.shapes(polygons)
+    kept_turn = soup.exterior_areas()[polygons] * soup.exterior_areas(xy_before)[polygons] > 0
+    return shapely.is_valid(shapes) & (shapely.area(shapes) > 0) & kept_turn
 
 
 def largest_gap(soup: Soup, matches: Matches) -> float:

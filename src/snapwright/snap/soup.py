@@ -21,9 +21,11 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """a x b over the last axis; numpy's own cross costs more in overhead than in arithmetic
     for the small arrays the optimizer builds thousands of times."""
     a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
-    return np.stack([a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
-                     a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
-                     a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]], axis=-1)
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
+    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
+    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    return out
 
 
 @dataclass
@@ -132,6 +134,28 @@ class Soup:
         rings = self.rings_of(polygon)
         return shapely.Polygon(xy[rings[0]], [xy[r] for r in rings[1:]])
 
+    def shapes(self, polygons: np.ndarray) -> np.ndarray:
+        """(n,) the regions of ``polygons`` as :meth:`shape` makes them, built in one call."""
+        rings = [self.rings_of(int(p)) for p in polygons]
+        flat = [ring for own in rings for ring in own]
+        if not flat:
+            return np.empty(0, dtype=object)
+        linear = shapely.linearrings(self.xy[np.concatenate(flat)],
+                                     indices=np.repeat(np.arange(len(flat)), [len(r) for r in flat]))
+        return shapely.polygons(linear, indices=np.repeat(np.arange(len(rings)), [len(own) for own in rings]))
+
+    def exterior_areas(self, xy: np.ndarray | None = None) -> np.ndarray:
+        """(P,) signed area of every polygon's exterior ring (counter-clockwise positive), optionally
+        with other vertex coordinates."""
+        xy = self.xy if xy is None else xy
+        after = xy[self.succ]
+        ring_areas = 0.5 * np.bincount(self.ring, xy[:, 0] * after[:, 1] - after[:, 0] * xy[:, 1],
+                                       minlength=len(self.ring_is_hole))
+        areas = np.zeros(self.polygon_count)
+        exterior = ~self.ring_is_hole
+        areas[self.ring_polygon[exterior]] = ring_areas[exterior]
+        return areas
+
     def to_polygons(self) -> list[PlanarPolygon]:
         """The soup as planar polygons again (each with its own, moved plane)."""
         result = []
@@ -142,7 +166,53 @@ class Soup:
             result.append(PlanarPolygon(plane, rings[0], rings[1:], int(self.segments[index]), self.labels[index]))
         return result
 
+    def part(self, polygons: np.ndarray) -> "SoupPart":
+        """The soup of just ``polygons``, numbered in the whole soup's order (so sorting by index
+        sorts both alike), with the whole soup's index of each of its polygons and vertices."""
+        polygons = np.unique(np.asarray(polygons, dtype=np.int64))
+        inside = np.zeros(self.polygon_count, dtype=bool)
+        inside[polygons] = True
+        vertices = np.flatnonzero(inside[self.polygon])
+        rings = np.flatnonzero(inside[self.ring_polygon])
+        vertex_number = _numbering(self.vertex_count, vertices)
+        polygon_number = _numbering(self.polygon_count, polygons)
+        ring_number = _numbering(len(self.ring_is_hole), rings)
+        soup = Soup(self.origins[polygons], self.axes1[polygons], self.axes2[polygons], self.reference[polygons],
+                    self.segments[polygons], [self.labels[i] for i in polygons], self.xy[vertices],
+                    polygon_number[self.polygon[vertices]], ring_number[self.ring[vertices]],
+                    vertex_number[self.succ[vertices]], vertex_number[self.pred[vertices]],
+                    self.ring_is_hole[rings], polygon_number[self.ring_polygon[rings]])
+        # the rings in order, walked once on the whole soup, serve every part taken from it
+        soup._rings = {k: [vertex_number[r] for r in self.rings_of(int(p))] for k, p in enumerate(polygons)}
+        return SoupPart(soup, polygons, vertices, polygon_number, vertex_number)
+
     def positions_of(self, vertices: np.ndarray) -> np.ndarray:
         p = self.polygon[vertices]
         xy = self.xy[vertices]
         return self.origins[p] + xy[:, :1] * self.axes1[p] + xy[:, 1:] * self.axes2[p]
+
+
+def _numbering(count: int, kept: np.ndarray) -> np.ndarray:
+    """(count,) the new number of each kept index (ascending), -1 for the others."""
+    number = np.full(count, -1, dtype=np.int64)
+    number[kept] = np.arange(len(kept))
+    return number
+
+
+@dataclass
+class SoupPart:
+    """Some polygons of a soup as a soup of their own: work on a neighbourhood costs what the
+    neighbourhood costs, not what the whole model does."""
+
+    soup: Soup
+    polygons: np.ndarray        # (p,) index in the whole soup of each polygon of the part
+    vertices: np.ndarray        # (v,) index in the whole soup of each vertex of the part
+    polygon_number: np.ndarray  # (P,) index in the part of each polygon of the whole, -1 outside
+    vertex_number: np.ndarray   # (V,) index in the part of each vertex of the whole, -1 outside
+
+    def write_back(self, whole: Soup) -> None:
+        """Put the part's frames and vertex coordinates into the soup it was taken from."""
+        whole.origins[self.polygons] = self.soup.origins
+        whole.axes1[self.polygons] = self.soup.axes1
+        whole.axes2[self.polygons] = self.soup.axes2
+        whole.xy[self.vertices] = self.soup.xy
