@@ -218,9 +218,11 @@ def _cut_corner(vertices: np.ndarray, faces: list[np.ndarray], objects: list[str
                 continue
             frame = np.column_stack(plane_frame(normal))
             corner = shapely.Polygon(triangle @ frame)
-            # the polygon's own faces: the corner must add to the polygon, not overlap it
-            own = shapely.union_all([shapely.Polygon(vertices[f] @ frame)
-                                     for f, o in zip(faces, objects) if o == objects[owner]])
+            # the polygon's own faces: the corner must add to the polygon, not overlap it (made
+            # valid first: a face bent out of the plane can fold in projection, and GEOS then
+            # fails on the union with a side location conflict)
+            own = shapely.union_all(shapely.make_valid([shapely.Polygon(vertices[f] @ frame)
+                                                        for f, o in zip(faces, objects) if o == objects[owner]]))
             if corner.area > 0 and corner.intersection(own).area < 0.01 * corner.area:
                 return int(k), owner
     return None
