@@ -9,6 +9,7 @@ import pytest
 from photo_scene import front_shot, perturbed, pinhole, render, window_corners
 from snapwright.errors import SnapwrightError
 from snapwright.photo.lines import detect_line_segments, detect_segments, segment_angles, segment_lengths
+from snapwright.photo.refine import wall_line
 from snapwright.photo.sketch import prepare_segments, snap_sketch
 
 
@@ -275,3 +276,55 @@ def test_with_a_colour_photo_an_outline_of_one_grey_is_found_by_its_colour():
     assert np.hypot(*(refined.corners - OPENING).T).max() < 1.0, refined.corners
     grey = snap_sketch(sketch, segments, distance_tolerance=12.0, image=cv2.cvtColor(photo, cv2.COLOR_BGR2GRAY))
     assert not grey.snapped[0]
+
+
+def _coursed_window_photo(line_row: int, line_level: float) -> np.ndarray:
+    """The window of :func:`_window_photo` without its lintel, and a line across the whole wall
+    (rows ``line_row`` .. + 2 at ``line_level``) above it: a mortar course, or the eaves' shadow."""
+    rng = np.random.default_rng(10)
+    image = 110 + rng.normal(0, 2, (300, 400))
+    image[line_row:line_row + 2, :] = line_level
+    image[150:230, 200:300] = 125
+    image[153:227, 203:297] = 40
+    return np.clip(np.rint(image), 0, 255).astype(np.uint8)
+
+
+def test_with_the_photo_a_line_across_the_wall_is_not_the_outline():
+    """A mortar course 3 px above the opening, running on across the wall, is the top segment: its
+    step goes on past the corners with the wall on its inside there as along the window, so the
+    top edge takes the opening's step inside it instead (issue 10: a brick course over hip seed
+    1's frame). A dark line 14 px above (the eaves' shadow, beyond the nested steps' reach) leaves
+    the top edge without a line, and it goes through where the side reveals' steps end."""
+    sides = _rectangle_lines(200, 150, 300, 230)[1:]
+    for row, level, sketch_top, on_segment in ((145, 140.0, 143.0, True), (134, 50.0, 141.0, False)):
+        photo = _coursed_window_photo(row, level)
+        segments = np.concatenate([sides, [[100.0, row + 2.0, 400.0, row + 2.0]]])
+        sketch = np.array([[195.0, sketch_top], [306.0, sketch_top + 2.0], [304.0, 233.0], [197.0, 226.0]])
+        plain = snap_sketch(sketch, segments, distance_tolerance=12.0)
+        assert plain.snapped.all() and np.abs(plain.corners[:2, 1] - (row + 2.0)).max() < 0.5
+        refined = snap_sketch(sketch, segments, distance_tolerance=12.0, image=photo)
+        assert refined.snapped.all() and (refined.segment[0] >= 0) == on_segment
+        assert np.hypot(*(refined.corners - OPENING).T).max() < 1.0, (row, refined.corners)
+
+
+
+def test_a_step_is_a_wall_line_when_it_goes_on_past_the_ends_with_the_wall_inside_it():
+    """refine.wall_line on the opening's top edge (x 200..300, outward up): the mortar course 3 px
+    above it and the eaves' shadow 14 px above are lines on the wall; the opening's own top step is
+    not (its inside, the reveal, gives way to the wall past the corners), nor the edge of a light
+    band along the top that goes on past the corners (a string course) where the glass reaches up
+    to it (the glass inside it only along the window). The rule's weak side: with the reveal's
+    plaster inside it (125 against the wall's 110) the same band would count as a wall line;
+    Sceaux's sill (tests/test_photo_real.py) is told apart by its step fading past one end."""
+    up = np.array([0.0, -1.0])
+
+    def on_wall(photo: np.ndarray, y: float) -> bool:
+        return wall_line(photo, np.array([200.0, y]), np.array([300.0, y]), up, 3.0, 6.0, 0.5, 0.1)
+
+    assert on_wall(_coursed_window_photo(145, 140.0), 147.0)
+    assert on_wall(_coursed_window_photo(134, 50.0), 136.0)
+    assert not on_wall(_coursed_window_photo(134, 50.0), 150.0)
+    sill = _coursed_window_photo(134, 110.0)
+    sill[147:150, 150:350] = 170                    # a light band along the top, 50 px past either corner
+    sill[150:153, 200:300] = 40                     # the glass up to the top
+    assert not on_wall(sill, 150.0)

@@ -59,6 +59,18 @@ none is occluded or outside the photo (the sightings exclude those), and the sma
 28 px wide; what fails is telling the outline from a parallel line nearby when the sketch is as
 far off as their spacing.
 
+Later still (issue 10, lines on the wall, photo/sketch.py pass (1)): 264 -> 265 of 280; gable seed
+2 189 of 190; hip seed 1 249 -> 256 of 260; 702 -> 710 of 730 (this module's loop on all three
+networks). A step that goes on past both corners with the wall inside it there as along the edge
+is a wall's line, not the outline: the line starts from the nearest step inside it (the brick
+course 4 px above hip seed 1's frame: all 7 sketches), or, with none within the nested depth, the
+edge counts as unmatched (the eaves 15-17 px above a window: one of three put back within 2 px,
+and the band search no longer takes the eaves either, so two more stay 8-10 px off, as sketched,
+instead of 18-20 px). Left (20): transoms and mullions 7-12 px inside, faint tops of small steep
+windows, 2.0-2.3 px off (2). Not kept: a bar test (an edge whose stripe has one colour on both
+sides, a transom's glass, counts as unmatched) fixed 3 and lost 23 (690 of 730; 683 at a looser
+share; 655 in grey): a frame's two sides are often of one colour too.
+
 Tried this session and not kept (rates with the nested rule, each on that experiment's textures):
 ambient occlusion of reveals and panes by the recess's sky view (14 % on the old textures: it dims
 the light frames and reveals to the wall's tone); mid-tone frames in plaster walls (51 %, but
@@ -134,4 +146,4 @@ def test_ten_pixel_window_sketches_snap_within_two_pixels_on_segments(sightings)
 def test_ten_pixel_window_sketches_snap_within_two_pixels_with_the_photo(sightings):
     within, total = share_within_two_pixels(sightings, photo=True)
     assert total >= 200
-    assert within >= 0.92 * total, (within, total)
+    assert within >= 0.93 * total, (within, total)

@@ -13,8 +13,9 @@ or randomly textured region stays near zero whatever its offset. Texture correla
 search over many lines (:func:`strongest_line`) also asks how far its best stands out of the
 others. :func:`outermost_step` follows nested steps outward from a snapped line, :func:`refit`
 fits a line below the samples, :func:`step_end` finds where a step along a line stops,
-:func:`pivoted_line` the strongest line through a given point. A band samples the grey of a colour
-photo, or its colour without the grey (``chroma``), where two colours of one grey meet.
+:func:`pivoted_line` the strongest line through a given point, :func:`wall_step` and
+:func:`wall_line` whether a step lies on the wall (it goes on past the edge's ends with the wall inside it there). A band samples
+the grey of a colour photo, or its colour without the grey (``chroma``), where two colours of one grey meet.
 """
 
 from __future__ import annotations
@@ -32,6 +33,9 @@ FINEST_ACROSS = 0.25
 MAX_ALONG = 128
 #: samples along an edge for a coarse search grid's lines
 COARSE_ALONG = 32
+#: the strips either side of a step whose intensity tells a wall line from an outline: from half a
+#: pixel to this many pixels from it (a mortar line is 1-2 px wide, a brick course 4-6 px high)
+WALL_STRIP = 3.0
 #: grey from BGR (ITU-R 601, as cv2.cvtColor)
 BGR_WEIGHTS = np.array([0.114, 0.587, 0.299], dtype=np.float32)
 
@@ -43,7 +47,7 @@ class EdgeBand:
     along it that were sampled (``step`` pixels apart, possibly beyond its ends), ``inner`` (J,)
     those on its middle, ``s`` (S,) the offsets across, ``derivative`` (J, S) the intensity's
     derivative along ``normal`` (grey levels per pixel, the central difference over two samples
-    ``across`` pixels apart on either side)."""
+    ``across`` pixels apart on either side), ``level`` (J, S) the intensity itself."""
 
     origin: np.ndarray
     along_dir: np.ndarray
@@ -55,6 +59,7 @@ class EdgeBand:
     inner: np.ndarray
     step: float
     across: float
+    level: np.ndarray
 
     def profile(self, o1: np.ndarray, o2: np.ndarray, rows: np.ndarray | None = None
                 ) -> tuple[np.ndarray, np.ndarray]:
@@ -67,6 +72,16 @@ class EdgeBand:
         picked = np.flatnonzero(self.inner if rows is None else rows)
         if len(picked) == 0:
             return np.zeros(shape), np.zeros(shape)
+        values = self.sampled(self.derivative, o1, o2, picked)
+        mean = values.mean(axis=1, dtype=np.float64)
+        spread = values.std(axis=1)
+        significance = mean / np.maximum(spread / np.sqrt(len(picked)), 1e-6)   # samples >= 1 px apart
+        return mean.reshape(shape), significance.reshape(shape)
+
+    def sampled(self, field: np.ndarray, o1: np.ndarray, o2: np.ndarray, picked: np.ndarray) -> np.ndarray:
+        """(C, len(picked)) the band's ``field`` (J, S) (``derivative`` or ``level``) along the C lines
+        with end offsets ``o1``, ``o2`` at the rows ``picked`` (indices into ``t``), interpolated."""
+        o1, o2 = np.broadcast_arrays(np.asarray(o1, dtype=np.float64), np.asarray(o2, dtype=np.float64))
         w = (self.t[picked] / self.length).astype(np.float32)
         first = ((o1.reshape(-1, 1) - self.s[0]) / self.across).astype(np.float32)
         last = ((o2.reshape(-1, 1) - self.s[0]) / self.across).astype(np.float32)
@@ -74,13 +89,9 @@ class EdgeBand:
         low = np.clip(position.astype(np.int32), 0, len(self.s) - 2)
         frac = np.clip(position - low, 0.0, 1.0)
         # gathered from the picked rows, flattened (faster than a 2D fancy index)
-        rows = self.derivative[picked]
+        rows = field[picked]
         flat = low + (np.arange(len(picked), dtype=np.int32) * rows.shape[1])[None, :]
-        values = np.take(rows, flat) * (1.0 - frac) + np.take(rows, flat + 1) * frac
-        mean = values.mean(axis=1, dtype=np.float64)
-        spread = values.std(axis=1)
-        significance = mean / np.maximum(spread / np.sqrt(len(picked)), 1e-6)   # samples >= 1 px apart
-        return mean.reshape(shape), significance.reshape(shape)
+        return np.take(rows, flat) * (1.0 - frac) + np.take(rows, flat + 1) * frac
 
 
 def edge_band(image: np.ndarray, start: np.ndarray, end: np.ndarray, outward: np.ndarray, reach: float,
@@ -119,7 +130,7 @@ def edge_band(image: np.ndarray, start: np.ndarray, end: np.ndarray, outward: np
     elif band.ndim == 3:
         band = band[..., :3] @ BGR_WEIGHTS if band.shape[2] >= 3 else band[..., 0]
     derivative = (band[:, 4:] - band[:, :-4]) / (4 * across)
-    return EdgeBand(start, d, normal, length, t, s[2:-2], derivative, inner, along, across)
+    return EdgeBand(start, d, normal, length, t, s[2:-2], derivative, inner, along, across, band[:, 2:-2])
 
 
 def _chroma(band: np.ndarray) -> np.ndarray:
@@ -195,8 +206,9 @@ def outermost_step(band: EdgeBand, inner: float, outer: float, min_share: float,
     polarity and followed within ``stripe`` pixels by a step of its own other polarity, the weaker
     of the two at least ``stripe_share`` of the stronger, or of the same polarity with the contrast before it turned
     significantly (half ``min_significance``) to the other. A step that runs on past the ends is
-    passed over. The step found is tilted and shifted to its best fit on the band's samples
-    (:func:`refit` fits it on finer ones); None when the line itself (within ``inner``) is no step.
+    passed over. A first step on the wall (:func:`wall_step`, ``max_continuation`` its share)
+    gives way to the nearest step within ``outer`` inside it that is not. The step found is tilted
+    and shifted to its best fit on the band's samples (:func:`refit` fits it on finer ones); None when the line itself (within ``inner``) is no step.
     """
     step = band.across
     offsets = np.arange(-inner, outer + stripe + 1e-9, step)     # the band must reach this far
@@ -211,17 +223,43 @@ def outermost_step(band: EdgeBand, inner: float, outer: float, min_share: float,
     o1, o2 = _tilted(band, offsets[strongest], offsets[strongest], float(np.sign(contrast[strongest])),
                      2 * step, step)
     tilt = 0.5 * (o2 - o1)
-    contrast, significance = band.profile(offsets - tilt, offsets + tilt)
-    value = np.abs(contrast)
-    strongest = int(np.argmax(np.where(within, value, -1.0)))
-    padded = np.concatenate([[-np.inf], value, [-np.inf]])
-    peaks = np.flatnonzero((value >= padded[:-2]) & (value >= padded[2:]) & (value >= min_share * value[strongest]) &
-                           (np.abs(significance) >= min_significance))
+    least = None
+
+    def steps(deepest: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """offsets from ``deepest`` inside out, their contrast and significance, and the steps
+        among them (the innermost offset counts as a peak as the band's ends do), steps of at
+        least ``min_share`` of the strongest within ``outer`` of the line"""
+        nonlocal least
+        at = np.arange(deepest, outer + stripe + 1e-9, step)
+        found, significant = band.profile(at - tilt, at + tilt)
+        size = np.abs(found)
+        if least is None:
+            least = min_share * float(size[at <= outer + 1e-9].max())
+        padded = np.concatenate([[-np.inf], size, [-np.inf]])
+        return at, found, significant, np.flatnonzero((size >= padded[:-2]) & (size >= padded[2:]) &
+                                                      (size >= least) & (np.abs(significant) >= min_significance))
+
+    offsets, contrast, significance, peaks = steps(-inner)
     near = peaks[np.abs(offsets[peaks]) <= max(inner, 2 * step)]
     if len(near) == 0:
         return None                                 # the line's own step is too faint to start from
     start = int(near[np.argmin(np.abs(offsets[near]))])
     outside = (band.t < -gap) | (band.t > band.length + gap)
+
+    def on_wall(offset: float) -> bool:
+        return _wall_line(band, offset, tilt, gap, max_continuation)
+
+    if on_wall(float(offsets[start])):
+        # the line's own step is one on the wall (a brick course, the eaves): the outline is the
+        # nearest step inside it, within ``outer``, that is not
+        deeper = steps(max(float(offsets[start]) - outer, float(band.s[0]) + step))
+        inward = [int(j) for j in deeper[3][deeper[0][deeper[3]] < offsets[start] - 0.5 * step][::-1]
+                  if not on_wall(float(deeper[0][j]))]
+        if inward:
+            offsets, contrast, significance, peaks = deeper
+            start = inward[0]
+    value = np.abs(contrast)
+    within = offsets <= outer + 1e-9
     sign = np.sign(contrast)
 
     def runs_on(j: int) -> bool:                  # past the edge's ends, as a sill or a string course
@@ -254,6 +292,53 @@ def outermost_step(band: EdgeBand, inner: float, outer: float, min_share: float,
             answer = k
     o = float(offsets[answer])
     return _step(band, *_tilted(band, o - tilt, o + tilt, float(sign[answer]), 2 * step, step))
+
+
+def wall_step(band: EdgeBand, found: Step, gap: float, share: float) -> bool:
+    """Whether the step ``found`` on the band lies on the wall, not on an outline (the band must
+    reach more than ``gap`` pixels past the ends; see :func:`_wall_line`)."""
+    o1, o2 = found.offsets
+    return _wall_line(band, 0.5 * (o1 + o2), 0.5 * (o2 - o1), gap, share)
+
+
+def wall_line(image: np.ndarray, start: np.ndarray, end: np.ndarray, outward: np.ndarray, gap: float,
+              stretch: float, share: float, trim: float, across: float = FINEST_ACROSS) -> bool:
+    """Whether the step along the line ``start`` -> ``end`` (an edge's ends on it) lies on the
+    wall, tested on a band along it reaching ``gap`` to ``gap + stretch`` pixels past its ends (see
+    :func:`_wall_line`; ``trim`` the share of the band's length left out at either end)."""
+    band = edge_band(image, start, end, outward, WALL_STRIP + 1.0, trim=trim, beyond=gap + stretch, across=across)
+    return band is not None and _wall_line(band, 0.0, 0.0, gap, share)
+
+
+def _wall_line(band: EdgeBand, offset: float, tilt: float, gap: float, share: float) -> bool:
+    """Whether the step at ``offset`` (tilted by ``tilt``) lies on the wall, not on an outline: past
+    both of the edge's ends (more than ``gap`` pixels) it goes on, within a pixel across, with more
+    than ``share`` of its contrast and of its height (the intensities either side of it), and the
+    intensity just inside it is nearer the one inside it along the edge's middle than the one
+    outside. An outline's inside changes at its corners (the frame or the reveal gives way to the
+    wall); a brick course's, an eaves', does not (issue 10: a mortar line 4 px above a window's
+    frame on hip seed 1, the eaves 15-17 px above a window under them on gable seed 1)."""
+    strip = np.arange(0.5, WALL_STRIP + 1e-9, band.across)
+
+    def level(offsets: np.ndarray, rows: np.ndarray) -> float:
+        picked = np.flatnonzero(rows)
+        return float(np.median(band.sampled(band.level, offsets - tilt, offsets + tilt, picked).mean(axis=0)))
+
+    contrast, _ = band.profile(np.array(offset - tilt), np.array(offset + tilt))
+    sign = float(np.sign(contrast))
+    near = offset + np.arange(-1.0, 1.0 + 1e-9, band.across)
+    ends = (band.t < -gap, band.t > band.length + gap)
+    for rows in ends:                   # the cheaper test first: most outlines' steps stop
+        if not rows.any() or float(np.max(sign * band.profile(near - tilt, near + tilt, rows)[0])) <= \
+                share * abs(float(contrast)):
+            return False
+    inside, outside = level(offset - strip, band.inner), level(offset + strip, band.inner)
+    for rows in ends:
+        inside_beyond, outside_beyond = level(offset - strip, rows), level(offset + strip, rows)
+        if (inside_beyond - outside_beyond) * (inside - outside) <= share * (inside - outside) ** 2 or \
+                abs(inside_beyond - inside) >= abs(inside_beyond - outside):
+            return False
+    return True
 
 
 def refit(image: np.ndarray, band: EdgeBand, found: Step, trim: float) -> Step:

@@ -36,9 +36,15 @@ misses the outline of a top or bottom reveal about as bright as the wall altoget
 snapped edge's line moves from its own step outward over the nested steps beyond it, each within
 NESTED_STEP pixels of the last, to the outermost one before the wall begins (WALL_SHARE), a stripe
 on the wall (STRIPE_*) or a step that runs on past the corners (END_*), then to its best-fitting
-sub-pixel line. (2) An edge without a line, or whose line lies well inside (END_OVERRIDE) where
-its two neighbours' steps end, takes the line through those ends: the side reveals' steps stop at
-the corners of an invisible top or bottom edge. Where those ends disagree (a side's step can
+sub-pixel line. An outline is a closed contour: past its corners its inside gives way to the
+wall. A step that goes on past both corners with the wall inside it there as along the edge (its
+height kept, the intensity inside it nearer the edge's inside than its outside: END_CONTINUATION)
+is a line on the wall, a brick course or the eaves: the edge's line starts from the nearest step
+inside it that is not (within the nested depth), or, with none, the edge counts as unmatched and
+is left to passes (2) and (3), where (3) does not take such a line either. (2) An edge without a
+line, or whose line lies well inside (END_OVERRIDE) where its two neighbours' steps end, takes
+the line through those ends: the side reveals' steps stop at the corners of an invisible top or
+bottom edge. Where those ends disagree (a side's step can
 stop early, at a bar across the window or where the glass lightens), the line is the strongest
 step through the outer end instead (its far end outside the inner one); a line a pass (2) placed
 then moves out over the nested steps beyond it as in (1) (the neighbours' steps may end at the
@@ -50,9 +56,11 @@ takes the strongest straight step in its distance band when it stands out of the
 (SEARCH_*); an edge over a flat wall stays unmatched. Where the grey shows no step, the searches of
 (2) and (3) (there only between two snapped neighbours) look at a colour photo's colour without its
 grey (blue glass against red brick of one grey). Measured (tests/test_photo_sketch_synthetic.py,
-10 px sketches within 2 px, segments only -> with the photo): gable seed 1 139 -> 264 of 280 (50 %
--> 94 %), gable seed 2 120 -> 189 of 190
-(63 % -> 99 %), hip seed 1 163 -> 249 of 260 (63 % -> 96 %); before the pivot, the second pass
+10 px sketches within 2 px, segments only -> with the photo): gable seed 1 139 -> 265 of 280 (50 %
+-> 95 %), gable seed 2 120 -> 189 of 190
+(63 % -> 99 %), hip seed 1 163 -> 256 of 260 (63 % -> 98 %; 249 before the wall lines: they put
+a brick course 4 px above a frame and the eaves 15 px above a window, both taken by the segments,
+back, 702 -> 710 of 730 over the three); before the pivot, the second pass
 (1), the opposite edge's direction, the colour and REFINE_SHARE 0.1 (0.15 missed a shaded reveal
 whose outer step is 0.14 of the frame's): 255, 176, 237 (what each added and what is left:
 tests/test_photo_sketch_synthetic.py).
@@ -79,7 +87,7 @@ import numpy as np
 
 from snapwright.errors import SnapwrightError
 from snapwright.photo.refine import (FINEST_ACROSS, Step, edge_band, outermost_step, pivoted_line, refit,
-                                    step_end, strongest_line)
+                                    step_end, strongest_line, wall_line, wall_step)
 
 #: default distance tolerance as a fraction of the image diagonal
 DISTANCE_FRACTION = 0.015
@@ -121,7 +129,8 @@ WALL_SHARE = 0.5
 #: ... measured over the edge's middle (a REFINE_TRIM share of its length left out at either end),
 #: while the last step taken ends with the edge and passing over steps that do not: contrast over
 #: the stretches END_GAP to END_GAP + END_STRETCH (tol) past the ends at most END_CONTINUATION of
-#: the step's (a sill, a string course),
+#: the step's (a sill, a string course; a step that keeps END_CONTINUATION of its contrast and its
+#: height there, the wall inside it, is a line on the wall: see the module docstring),
 REFINE_TRIM = 0.1
 END_GAP = 0.25
 END_STRETCH = 0.5
@@ -357,8 +366,9 @@ def snap_sketch(sketch: np.ndarray, segments: np.ndarray | PreparedSegments,
         support[i] = pooled[best] / edge_length
 
     if image is not None:
-        _refine_on_image(image, corners, lines, snapped, support, outward, distance_tolerance, nest,
-                         np.sin(np.radians(min_corner_angle)), sin_tolerance)
+        dropped = _refine_on_image(image, corners, lines, snapped, support, outward, distance_tolerance, nest,
+                                   np.sin(np.radians(min_corner_angle)), sin_tolerance)
+        matched[dropped] = -1           # a segment on a wall's line no longer counts
 
     result = corners.copy()
     sin_corner = np.sin(np.radians(min_corner_angle))
@@ -376,44 +386,65 @@ def snap_sketch(sketch: np.ndarray, segments: np.ndarray | PreparedSegments,
 
 def _refine_on_image(image: np.ndarray, corners: np.ndarray, lines: np.ndarray, snapped: np.ndarray,
                      support: np.ndarray, outward: float, tolerance: float, nest: float, sin_corner: float,
-                     sin_tolerance: float) -> None:
+                     sin_tolerance: float) -> np.ndarray:
     """The edges' lines, in place, moved onto the image's intensity steps in the module
-    docstring's three passes."""
+    docstring's three passes; the edges whose segments' line lay on the wall (bool per edge)."""
     count = len(corners)
     across = max(FINEST_ACROSS, tolerance / ACROSS_SAMPLES)
     outwards = [outward * _left_normal(corners[i], corners[(i + 1) % count]) for i in range(count)]
-    _outermost_steps(image, corners, lines, snapped, outwards, tolerance, nest, sin_corner, across)
+    matched = snapped.copy()
+    _outermost_steps(image, corners, lines, snapped, matched, outwards, tolerance, nest, sin_corner, across)
+    dropped = matched & ~snapped
+    support[dropped] = 0.0
     if nest > 0:        # a short-range snap (a suggestion's finish) keeps its edges near where they are
         before = lines.copy()
         _lines_from_neighbour_ends(image, corners, lines, snapped, outwards, tolerance, sin_tolerance, across)
         # an edge placed where its neighbours' steps end (which can be the frame's corners) moves
         # out over the nested steps beyond it as well
         moved = np.any(lines != before, axis=1)
-        _outermost_steps(image, corners, lines, moved, outwards, tolerance, nest, sin_corner, across)
-    _search_unmatched(image, corners, lines, snapped, support, outwards, tolerance, across)
+        _outermost_steps(image, corners, lines, snapped, moved, outwards, tolerance, nest, sin_corner, across)
+    _search_unmatched(image, corners, lines, snapped, support, outwards, tolerance, sin_corner, across)
+    return dropped
 
 
-def _outermost_steps(image: np.ndarray, corners: np.ndarray, lines: np.ndarray, which: np.ndarray,
-                     outwards: list[np.ndarray], tolerance: float, nest: float, sin_corner: float,
+def _outermost_steps(image: np.ndarray, corners: np.ndarray, lines: np.ndarray, snapped: np.ndarray,
+                     which: np.ndarray, outwards: list[np.ndarray], tolerance: float, nest: float, sin_corner: float,
                      across: float) -> None:
     """Pass (1): the line of each edge ``which`` picks onto the outermost nested step beyond it, in
-    place."""
+    place; an edge whose line stays on a wall's line is no longer ``snapped``."""
     count = len(corners)
     for i in np.flatnonzero(which):
-        # the edge's ends where its neighbours' lines cross it (the sketched corners are 10 px off)
-        ends = []
-        for j, corner in (((i - 1) % count, corners[i]), ((i + 1) % count, corners[(i + 1) % count])):
-            crossing = _intersect(lines[i], lines[j], sin_corner)
-            ends.append(crossing if crossing is not None and np.hypot(*(crossing - corner)) <= 2 * tolerance
-                        else _foot(lines[i], corner))
+        ends = _crossed_ends(corners, lines, i, lines[i], tolerance, sin_corner)
         outer = min(nest, tolerance) if nest > 0 else tolerance
         band = edge_band(image, ends[0], ends[1], outwards[i], outer + STRIPE_WIDTH * tolerance, trim=REFINE_TRIM,
                          beyond=(END_GAP + END_STRETCH) * tolerance, across=across)
-        found = None if band is None else \
-            outermost_step(band, min(REFINE_INNER, outer), outer, REFINE_SHARE, STEP_SIGNIFICANCE, NESTED_STEP,
-                           WALL_SHARE, END_GAP * tolerance, END_CONTINUATION, STRIPE_WIDTH * tolerance, STRIPE_SHARE)
-        if found is not None:
-            lines[i] = _along(refit(image, band, found, REFINE_TRIM).line, lines[i][2:])
+        if band is None:
+            continue
+        found = outermost_step(band, min(REFINE_INNER, outer), outer, REFINE_SHARE, STEP_SIGNIFICANCE, NESTED_STEP,
+                               WALL_SHARE, END_GAP * tolerance, END_CONTINUATION, STRIPE_WIDTH * tolerance,
+                               STRIPE_SHARE)
+        if found is None:
+            continue
+        lines[i] = _along(refit(image, band, found, REFINE_TRIM).line, lines[i][2:])
+        # a step still on the wall (the eaves beyond the nested steps' reach, taken by the
+        # segments) is no outline: the edge is left to the passes for edges without a line
+        if wall_step(band, found, END_GAP * tolerance, END_CONTINUATION):
+            edge = corners[(i + 1) % len(corners)] - corners[i]
+            lines[i] = np.r_[corners[i], edge / np.hypot(*edge)]
+            snapped[i] = False
+
+
+def _crossed_ends(corners: np.ndarray, lines: np.ndarray, i: int, line: np.ndarray, tolerance: float,
+                  sin_corner: float) -> list[np.ndarray]:
+    """The ends of edge ``i`` on ``line``: where its neighbours' lines cross it (the sketched corners
+    are 10 px off), or the sketched corners' feet where they do not cross it within 2 tolerances."""
+    count = len(corners)
+    ends = []
+    for j, corner in (((i - 1) % count, corners[i]), ((i + 1) % count, corners[(i + 1) % count])):
+        crossing = _intersect(line, lines[j], sin_corner)
+        ends.append(crossing if crossing is not None and np.hypot(*(crossing - corner)) <= 2 * tolerance
+                    else _foot(line, corner))
+    return ends
 
 
 def _lines_from_neighbour_ends(image: np.ndarray, corners: np.ndarray, lines: np.ndarray, snapped: np.ndarray,
@@ -496,19 +527,29 @@ def _pivoted(image: np.ndarray, ends: list[np.ndarray], reference: np.ndarray, o
 
 
 def _search_unmatched(image: np.ndarray, corners: np.ndarray, lines: np.ndarray, snapped: np.ndarray,
-                      support: np.ndarray, outwards: list[np.ndarray], tolerance: float, across: float) -> None:
+                      support: np.ndarray, outwards: list[np.ndarray], tolerance: float, sin_corner: float,
+                      across: float) -> None:
     """Pass (3): an edge still without a line onto the strongest significant straight step of its
     distance band, in place; over a flat wall it stays as sketched."""
     count = len(corners)
     for i in np.flatnonzero(~snapped):
         a, b = corners[i], corners[(i + 1) % count]
+        between = bool(snapped[(i - 1) % count] and snapped[(i + 1) % count])
         # the colour only between two snapped neighbours (an outline's edge, not a sketch over
         # a wall, whose three or four unmatched edges would each cost a second search)
         found = _grey_then_chroma(
             image, lambda chroma: edge_band(image, a, b, outwards[i], tolerance, trim=SEARCH_TRIM, across=across,
                                             chroma=chroma),
             lambda band: strongest_line(band, tolerance, SEARCH_SIGNIFICANCE, SEARCH_CONTRAST),
-            colour=bool(snapped[(i - 1) % count] and snapped[(i + 1) % count]))
+            colour=between)
+        # between two snapped neighbours, whose lines give its ends, a step that goes on past
+        # them with the wall inside it there is a wall's line (the eaves above a window under
+        # them): the edge stays as sketched rather than 15 px off
+        if found is not None and between and \
+                wall_line(image, *_crossed_ends(corners, lines, i, _along(found.line, b - a), tolerance, sin_corner),
+                          outwards[i], END_GAP * tolerance, END_STRETCH * tolerance, END_CONTINUATION, REFINE_TRIM,
+                          across):
+            found = None
         if found is not None:
             lines[i] = _along(found.line, b - a)
             snapped[i] = True
