@@ -412,7 +412,6 @@ def _outermost_steps(image: np.ndarray, corners: np.ndarray, lines: np.ndarray, 
                      across: float) -> None:
     """Pass (1): the line of each edge ``which`` picks onto the outermost nested step beyond it, in
     place; an edge whose line stays on a wall's line is no longer ``snapped``."""
-    count = len(corners)
     for i in np.flatnonzero(which):
         ends = _crossed_ends(corners, lines, i, lines[i], tolerance, sin_corner)
         outer = min(nest, tolerance) if nest > 0 else tolerance
