@@ -6,11 +6,20 @@ number: with interior density rho (points per unit width across the edge, per
 unit length along it), the count of points beyond a line at s0 inside the edge
 is rho (e - s0), whatever the noise, as long as s0 is a few deviations inside.
 So e = s0 + count / rho, measured on the raw points near each edge.
+
+Before that, a corner standing out as a spike over far fewer points than the rest of the
+polygon goes: the alpha shape joins a thin scatter of another surface's points to a segment
+(the noise tail of a balcony's side face 0.7 m from a wall, within the RANSAC band of it) and
+straightening gives the scatter a corner of its own.
 """
 
 from __future__ import annotations
 
 import numpy as np
+import shapely
+
+SPIKE_DENSITY = 0.25   # a corner's triangle holding less than this share of the polygon's density is a spike,
+SPIKE_SHARE = 0.05     # when it covers at most this share of the polygon's area
 
 
 def refine_edges(corners: np.ndarray, points: np.ndarray, band: float) -> np.ndarray:
@@ -19,6 +28,7 @@ def refine_edges(corners: np.ndarray, points: np.ndarray, band: float) -> np.nda
     ``points`` (N, 2) are the raw points of the component; ``band`` is how far
     across an edge points are used (the straightening's d_max).
     """
+    corners = without_sparse_spikes(corners, points, band)
     count = len(corners)
     shifted = []
     for i in range(count):
@@ -55,3 +65,55 @@ def refine_edges(corners: np.ndarray, points: np.ndarray, band: float) -> np.nda
     # a refinement that moves a corner by more than the band is not trusted
     moved = np.linalg.norm(refined - corners, axis=1)
     return np.where((moved <= band)[:, None], refined, corners)
+
+
+def without_sparse_spikes(corners: np.ndarray, points: np.ndarray, d_max: float) -> np.ndarray:
+    """Counter-clockwise ``corners`` (k, 2) less the convex corners standing d_max / 2 or more
+    out of their neighbours' chord whose triangle with them, a small part of the polygon
+    (``SPIKE_SHARE``), holds points (N, 2) at under ``SPIKE_DENSITY`` of the polygon's density;
+    a spike's neighbours left within d_max / 3 of their own neighbours' chord (straightening's
+    tolerance) go with it."""
+    while len(corners) > 3:
+        polygon = shapely.Polygon(corners)
+        inside = shapely.contains_xy(polygon, points[:, 0], points[:, 1])
+        if polygon.area <= 0 or not inside.any():
+            break
+        density = inside.sum() / polygon.area
+        before, after = np.roll(corners, 1, axis=0), np.roll(corners, -1, axis=0)
+        a, b = corners - before, after - corners
+        convex = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0] > 0
+        # the triangle's part inside the polygon (another stretch of the outline may cut into it)
+        area = np.array([shapely.Polygon([before[k], corners[k], after[k]]).intersection(polygon).area
+                         if convex[k] else 0.0 for k in range(len(corners))])
+        counts = np.array([_in_triangle(points[inside], before[k], corners[k], after[k]) if convex[k] else 0
+                           for k in range(len(corners))])
+        # a small part of the polygon only: an unevenly scanned face (an airborne roof) may hold
+        # a fraction of its density over a large part of itself, and that part is its own
+        sparse = np.flatnonzero((area > 0) & (area <= SPIKE_SHARE * polygon.area) &
+                                (_heights(corners) >= d_max / 2) & (counts < SPIKE_DENSITY * density * area))
+        fewer = [k for k in sparse[np.argsort(counts[sparse] / area[sparse])]
+                 if shapely.Polygon(np.delete(corners, k, axis=0)).is_valid]
+        if not fewer:
+            break
+        k = fewer[0]
+        corners = np.delete(corners, k, axis=0)
+        # its neighbours, now at k - 1 and k: the later first, so that the earlier keeps its index
+        for j in sorted({k % len(corners), (k - 1) % len(corners)}, reverse=True):
+            if len(corners) > 3 and _heights(corners)[j] < d_max / 3 and \
+                    shapely.Polygon(np.delete(corners, j, axis=0)).is_valid:
+                corners = np.delete(corners, j, axis=0)
+    return corners
+
+
+def _heights(corners: np.ndarray) -> np.ndarray:
+    """Each corner's distance from the chord between its two neighbours."""
+    before, after = np.roll(corners, 1, axis=0), np.roll(corners, -1, axis=0)
+    chord, rel = after - before, corners - before
+    return np.abs(chord[:, 0] * rel[:, 1] - chord[:, 1] * rel[:, 0]) / np.maximum(np.linalg.norm(chord, axis=1), 1e-12)
+
+
+def _in_triangle(points: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray) -> int:
+    """How many of ``points`` lie in the counter-clockwise triangle a, b, c."""
+    def left(p, q):
+        return (q[0] - p[0]) * (points[:, 1] - p[1]) - (q[1] - p[1]) * (points[:, 0] - p[0]) >= 0
+    return int(np.sum(left(a, b) & left(b, c) & left(c, a)))

@@ -12,9 +12,11 @@ parent's plane, with the child's outline cut out of the parent (5.6.5, Hierarchi
    A cell of n points has a mean residual with standard error sigma / sqrt(n), so a 0.1 m recess
    stands out at a noise of 0.08 m once a cell holds about 16 points.
 2. Cells more than ``CELL_Z`` standard errors behind the wall's trend (an affine fit to the other
-   cells, so a slightly tilted snapped plane flags nothing) are joined into 4-connected regions;
-   a region is an opening when its pooled mean is beyond the Bonferroni bound for the wall's cell
-   count (``FALSE_OPENINGS`` expected per wall on a flat wall) and it spans two cells each way.
+   cells, so a slightly tilted snapped plane flags nothing) are grown into 4-connected regions
+   through their neighbours beyond ``GROW_Z`` (a thinly scanned wall's panes stand out by little
+   more than ``CELL_Z`` per cell, and noise leaves their flagged cells apart); a region is an
+   opening when its pooled mean is beyond the Bonferroni bound for the wall's cell count
+   (``FALSE_OPENINGS`` expected per wall on a flat wall) and it spans two cells each way.
 3. Its outline is a rectangle along the wall's frame (u is horizontal on a wall, v runs up it: the
    axes of facade openings), its four edges placed by least squares on the points: a step of the
    region's depth blurred by the noise (which moves points along the wall as much as off it), and
@@ -22,7 +24,10 @@ parent's plane, with the child's outline cut out of the parent (5.6.5, Hierarchi
    sum of squares, so edges are not quantized to cells and do not drift inwards where the reveals
    hide the pane's rim from the scanner. The depth is the mean residual of the points inside. Edges that
    line up (a storey's sills and heads, windows above one another, one width per window type) are
-   placed together where a likelihood ratio test accepts it (:func:`align_edges`).
+   placed together where a likelihood ratio test accepts it (:func:`align_edges`). Rectangles
+   that overlap once placed are one opening found twice, placed again from their joint box. A
+   surface facing like a reveal that runs on in front of the wall (a balcony's slab over a door)
+   is not one: there only the points behind the wall count as the reveal's.
 4. Each opening becomes a hole loop in its wall (all of a wall's holes in one triangulation, as
    ``snap.close._open_face_under`` cuts a chimney's loop into its roof), four reveals from the
    hole's edges to the pane and the pane, on the wall's vertices by index, so the closed model
@@ -50,9 +55,11 @@ from snapwright.snap.soup import Soup
 
 FALSE_OPENINGS = 0.01     # expected false openings on a flat wall of pure noise (the Bonferroni level)
 FACING = np.cos(np.radians(25.0))   # points whose normal is within this of the wall's may be a pane's
+GROW_Z = 1.5             # cells this many standard errors behind join a region grown from one beyond CELL_Z
 TREND_ROUNDS = 3          # affine trend refitted without the flagged cells
 EDGE_ROUNDS = 2           # edges and depth re-estimated in turn
 ALIGN_LEVEL = 0.01        # the test level at which edges that line up are placed together
+REVEAL_SPILL = 0.1        # a reveal's points beyond 3 sigma in front of the wall, as a share of those behind it
 NOISE_FLOOR = 0.1         # the least noise assumed, as a share of the rim (the point spacing)
 
 
@@ -142,23 +149,50 @@ def find_recesses(plane: Plane, points: np.ndarray, sigma: float, reveals: tuple
         flagged = now
     found = []
     for sign in (-1.0, 1.0):
-        regions, number = ndimage.label(filled & (sign * z > CELL_Z))
+        # grown from the cells beyond CELL_Z through their neighbours beyond GROW_Z: on a sparse
+        # wall a pane's cells stand out by little more than CELL_Z, and noise leaves them apart
+        regions, number = ndimage.label(filled & (sign * z > GROW_Z))
         boxes = []
         for region in range(1, number + 1):
             mask = regions == region
+            seeds = mask & (sign * z > CELL_Z)
+            if not seeds.any():
+                continue
             rows, cols = np.nonzero(mask)
             if np.ptp(rows) < 1 or np.ptp(cols) < 1:
                 continue   # narrower than two cells: its edges cannot be placed
             members = mask[key[:, 0], key[:, 1]]
             if sign * offset[members].mean() * np.sqrt(members.sum()) / sigma >= pooled_bound:
+                # the edges start from the seeds' box where it spans two cells each way: a path
+                # of cells grown through noise may run on past the opening's edge
+                seed_rows, seed_cols = np.nonzero(seeds)
+                if np.ptp(seed_rows) >= 1 and np.ptp(seed_cols) >= 1:
+                    rows, cols = seed_rows, seed_cols
                 boxes.append(np.array([[rows.min(), cols.min()], [rows.max() + 1, cols.max() + 1]]))
-        for box in _merged(boxes):
-            inside = np.all((key >= box[0]) & (key < box[1]), axis=1)
-            recess = _fitted(box * cell + low, flat, offset, -sign * abs(offset[inside].mean()), cell, sigma,
-                             sides if sign < 0 else None)
-            if recess is not None:
-                found.append(recess)
+
+        def fitted(box: np.ndarray) -> Recess | None:
+            inside = np.all((flat >= box[0]) & (flat < box[1]), axis=1)
+            return _fitted(box, flat, offset, -sign * abs(offset[inside].mean()), cell, sigma,
+                           sides if sign < 0 else None)
+
+        found += _united(fitted, [box * cell + low for box in _merged(boxes)])
     return found
+
+
+def _united(fitted, boxes: list[np.ndarray]) -> list[Recess]:
+    """The recesses ``fitted`` from ``boxes``, those that overlap fitted again from their joint
+    box until none do: a row of cells that noise left unflagged parts one opening's cells into
+    regions apart, and each region's edges then move out to the same opening's."""
+    recesses = [r for r in map(fitted, boxes) if r is not None]
+    while True:
+        pair = next(((i, j) for i in range(len(recesses)) for j in range(i + 1, len(recesses))
+                     if np.all(np.minimum(recesses[i].box[1], recesses[j].box[1]) >
+                               np.maximum(recesses[i].box[0], recesses[j].box[0]))), None)
+        if pair is None:
+            return recesses
+        a, b = (recesses.pop(k) for k in sorted(pair, reverse=True))
+        joint = fitted(np.array([np.minimum(a.box[0], b.box[0]), np.maximum(a.box[1], b.box[1])]))
+        recesses.append(joint if joint is not None else max(a, b, key=lambda r: np.prod(np.ptp(r.box, axis=0))))
 
 
 def _merged(boxes: list[np.ndarray]) -> list[np.ndarray]:
@@ -235,8 +269,14 @@ def _edge(box: np.ndarray, flat: np.ndarray, offset: np.ndarray, depth: float, a
         # the reveal's points: facing into the opening, between the wall and the pane
         where, facing, height = sides
         on = ((facing[:, axis] * edge.inward >= FACING) & (where[:, along] > start) & (where[:, along] < end) &
-              (np.abs(where[:, axis] - position) < reach) & (height > -depth - 3 * sigma) & (height < 3 * sigma))
-        edge.reveal = where[on, axis]
+              (np.abs(where[:, axis] - position) < reach))
+        between = on & (height > -depth - 3 * sigma) & (height < 3 * sigma)
+        # a reveal ends at the wall: where a surface facing its way runs on in front of it (a
+        # balcony's slab over a door, under its sill) only the points behind the wall are the
+        # reveal's (of the slab's, only its noise tail), or the slab would pull the edge to itself
+        if np.sum(on & (height >= 3 * sigma) & (height < 6 * sigma)) > REVEAL_SPILL * between.sum():
+            between &= height < 0
+        edge.reveal = where[between, axis]
     if near.sum() >= CELL_POINTS:
         edge.position = best_trial(edge.cost, np.arange(position - reach, position + reach + sigma / 16, sigma / 8))
     return edge
@@ -528,9 +568,10 @@ def wall_candidates(plane: Plane, outline: shapely.Geometry, points: np.ndarray,
 def reveal_candidates(plane: Plane, outline: shapely.Geometry, points: np.ndarray, normals: np.ndarray,
                       sigma: float, band: float) -> np.ndarray:
     """Indices of the points that may be an opening's reveals: behind the wall within ``band``,
-    facing across it, over its outline."""
+    facing across it, over its outline; and those up to 6 sigma in front, which tell a surface
+    running on in front of the wall from a reveal (:func:`_edge`)."""
     residual = points @ plane.normal - plane.offset
-    across = (residual >= -band) & (residual <= 3 * sigma) & (np.abs(normals @ plane.normal) <= np.sqrt(1 - FACING ** 2))
+    across = (residual >= -band) & (residual < 6 * sigma) & (np.abs(normals @ plane.normal) <= np.sqrt(1 - FACING ** 2))
     return _over(outline, plane, points, np.flatnonzero(across))
 
 
