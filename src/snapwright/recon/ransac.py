@@ -189,11 +189,11 @@ def _robust_members(members, points, normals, alive, settings, rng):
     it (their largest connected part) finds the dominant layer, whose band then
     decides the members.
     """
-    normal, offset = fit_plane(points[members])
-    wide = alive.inliers(np.r_[normal, offset], settings, 3 * settings.epsilon)
-    wide = _largest_component(points[wide], normal, settings.cluster_epsilon, wide)
+    found_normal, found_offset = fit_plane(points[members])
+    wide = alive.inliers(np.r_[found_normal, found_offset], settings, 3 * settings.epsilon)
+    wide = _largest_component(points[wide], found_normal, settings.cluster_epsilon, wide)
     if len(wide) < settings.min_points:
-        return members, normal, offset
+        return members, found_normal, found_offset
     normal, offset, _ = lmeds_plane(points[wide], rng)
     # the wide band was chosen with the candidate's normal; a neighbouring face whose points
     # passed that test (the candidate leaned towards it) must not stay with the robust plane
@@ -201,6 +201,10 @@ def _robust_members(members, points, normals, alive, settings, rng):
     if len(wide) < settings.min_points:
         return wide, normal, offset
     normal, offset, inliers = lmeds_plane(points[wide], rng)
+    if abs(normal @ found_normal) < settings.normal_threshold:
+        # two parallel faces within the wide band (a chimney's opposite sides) can give LMedS a
+        # plane across both that the shape's own points' normals disown: the shape stays as found
+        return members, found_normal, found_offset
     members = wide[inliers]
     return _largest_component(points[members], normal, settings.cluster_epsilon, members), normal, offset
 
