@@ -74,24 +74,27 @@ def without_sparse_spikes(corners: np.ndarray, points: np.ndarray, d_max: float)
     a spike's neighbours left within d_max / 3 of their own neighbours' chord (straightening's
     tolerance) go with it."""
     while len(corners) > 3:
-        polygon = shapely.Polygon(corners)
-        inside = shapely.contains_xy(polygon, points[:, 0], points[:, 1])
-        if polygon.area <= 0 or not inside.any():
-            break
-        density = inside.sum() / polygon.area
         before, after = np.roll(corners, 1, axis=0), np.roll(corners, -1, axis=0)
         a, b = corners - before, after - corners
-        convex = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0] > 0
+        # only convex corners standing out are tried: shapely's work below is per candidate
+        tried = np.flatnonzero((a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0] > 0) & (_heights(corners) >= d_max / 2))
+        polygon = shapely.Polygon(corners)
+        if not len(tried) or polygon.area <= 0:
+            break
+        inside = shapely.contains_xy(polygon, points[:, 0], points[:, 1])
+        if not inside.any():
+            break
+        density = inside.sum() / polygon.area
+        triangles = shapely.polygons(np.stack([before[tried], corners[tried], after[tried]], axis=1))
         # the triangle's part inside the polygon (another stretch of the outline may cut into it)
-        area = np.array([shapely.Polygon([before[k], corners[k], after[k]]).intersection(polygon).area
-                         if convex[k] else 0.0 for k in range(len(corners))])
-        counts = np.array([_in_triangle(points[inside], before[k], corners[k], after[k]) if convex[k] else 0
-                           for k in range(len(corners))])
+        area = shapely.area(shapely.intersection(triangles, polygon))
+        held = points[inside]
+        counts = np.array([shapely.contains_xy(t, held[:, 0], held[:, 1]).sum() for t in triangles])
         # a small part of the polygon only: an unevenly scanned face (an airborne roof) may hold
         # a fraction of its density over a large part of itself, and that part is its own
-        sparse = np.flatnonzero((area > 0) & (area <= SPIKE_SHARE * polygon.area) &
-                                (_heights(corners) >= d_max / 2) & (counts < SPIKE_DENSITY * density * area))
-        fewer = [k for k in sparse[np.argsort(counts[sparse] / area[sparse])]
+        chosen = (area > 0) & (area <= SPIKE_SHARE * polygon.area) & (counts < SPIKE_DENSITY * density * area)
+        sparse, counts, area = tried[chosen], counts[chosen], area[chosen]
+        fewer = [k for k in sparse[np.argsort(counts / area)]
                  if shapely.Polygon(np.delete(corners, k, axis=0)).is_valid]
         if not fewer:
             break
@@ -111,9 +114,3 @@ def _heights(corners: np.ndarray) -> np.ndarray:
     chord, rel = after - before, corners - before
     return np.abs(chord[:, 0] * rel[:, 1] - chord[:, 1] * rel[:, 0]) / np.maximum(np.linalg.norm(chord, axis=1), 1e-12)
 
-
-def _in_triangle(points: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray) -> int:
-    """How many of ``points`` lie in the counter-clockwise triangle a, b, c."""
-    def left(p, q):
-        return (q[0] - p[0]) * (points[:, 1] - p[1]) - (q[1] - p[1]) * (points[:, 0] - p[0]) >= 0
-    return int(np.sum(left(a, b) & left(b, c) & left(c, a)))
