@@ -43,12 +43,11 @@ from scipy.optimize import linprog
 from scipy.special import ndtr
 from scipy.stats import norm
 
-from snapwright.export.semantics import ROOF_SINE
 from snapwright.geometry import closed_by_index, connected_labels, newell_normal
 from snapwright.io.mesh import PolygonMesh
 from snapwright.model import PlanarPolygon, Plane
-from snapwright.recon.planes import CELL_POINTS, fit_plane
-from snapwright.recon.recesses import FACING, best_trial, with_holes
+from snapwright.recon.planes import CELL_POINTS
+from snapwright.recon.recesses import FACING, best_trial, mesh_walls, with_holes
 from snapwright.snap.close import boundary_loops
 from snapwright.synth.parts import ConvexPart, Halfspace
 from snapwright.synth.surface import surface_mesh, union_pieces
@@ -184,21 +183,9 @@ def model_protrusions(mesh: PolygonMesh, plates: list[tuple[Plane, np.ndarray]],
 
 
 def _walls(mesh: PolygonMesh) -> list[tuple[str, Plane, np.ndarray]]:
-    """The mesh's wall objects with the planes of their welded corners (as ``recon.recesses``)
-    and their centres."""
-    walls = []
-    for name in dict.fromkeys(mesh.objects):
-        if not name.startswith("polygon_"):
-            continue
-        own = [f for f, o in zip(mesh.faces, mesh.objects) if o == name]
-        facing = newell_normal(mesh.vertices[own[0]])
-        if abs(facing[2]) > ROOF_SINE:
-            continue
-        corners = mesh.vertices[np.unique(np.concatenate(own))]
-        normal, offset = fit_plane(corners)
-        plane = Plane(normal, offset) if normal @ facing > 0 else Plane(-normal, -offset)
-        walls.append((name, plane, plane.to_3d(plane.to_2d(corners.mean(axis=0)[None]))[0]))
-    return walls
+    """The mesh's walls (``recon.recesses.mesh_walls``) with their centres."""
+    return [(name, plane, plane.to_3d(plane.to_2d(corners.mean(axis=0)[None]))[0])
+            for name, _, plane, corners in mesh_walls(mesh)]
 
 
 def _box_faces(direction: np.ndarray, points: np.ndarray, normals: np.ndarray, walls: list, sigma: float,

@@ -46,7 +46,7 @@ from scipy.special import ndtr
 from scipy.stats import chi2, norm
 
 from snapwright.export.semantics import DOOR_BAND, ROOF_SINE
-from snapwright.geometry import closed_by_index, convex_pieces, drop_cyclic_repeats, signed_area
+from snapwright.geometry import closed_by_index, convex_pieces, drop_cyclic_repeats, newell_normal, signed_area
 from snapwright.io.mesh import PolygonMesh
 from snapwright.model import Plane
 from snapwright.recon.planes import CELL_POINTS, CELL_Z, fit_plane
@@ -405,6 +405,26 @@ class Openings:
                 "aligned_edges": self.aligned_edges}
 
 
+def mesh_walls(mesh: PolygonMesh, facing_of=None) -> list[tuple[str, list, Plane, np.ndarray]]:
+    """(name, faces, plane, corners) of each wall object ``polygon_i`` of a welded ``mesh``, walls
+    only (roof windows sit flush with or above their roof). The plane is that of the wall's welded
+    corners (welding averages them off the snapped plane by a little), so that holes cut into it lie
+    as flat as the wall's own corners; it faces the way ``facing_of(name)`` says, else the way the
+    wall's first face does."""
+    walls = []
+    for name in dict.fromkeys(mesh.objects):
+        if not name.startswith("polygon_"):
+            continue
+        own = [f for f, o in zip(mesh.faces, mesh.objects) if o == name]
+        facing = newell_normal(mesh.vertices[own[0]]) if facing_of is None else facing_of(name)
+        if abs(facing[2]) > ROOF_SINE:
+            continue
+        corners = mesh.vertices[np.unique(np.concatenate(own))]
+        normal, offset = fit_plane(corners)
+        walls.append((name, own, Plane(normal, offset) if normal @ facing > 0 else Plane(-normal, -offset), corners))
+    return walls
+
+
 def model_openings(mesh: PolygonMesh, soup: Soup, points: np.ndarray, normals: np.ndarray | None,
                    sigma: float, band: float, rim: float) -> Openings:
     """``mesh`` (closed, welded; its objects ``polygon_i`` are ``soup``'s polygons) with the
@@ -418,18 +438,8 @@ def model_openings(mesh: PolygonMesh, soup: Soup, points: np.ndarray, normals: n
     # edge search would step by a vanishing sigma
     sigma = max(sigma, NOISE_FLOOR * rim)
     walls = []
-    for name in dict.fromkeys(mesh.objects):
-        if not name.startswith("polygon_"):
-            continue
-        facing = soup.normals()[int(name.split("_")[1])]
-        if abs(facing[2]) > ROOF_SINE:
-            continue   # walls only: roof windows sit flush with or above their roof
-        own = [f for f, o in zip(mesh.faces, mesh.objects) if o == name]
-        # the plane of the wall's welded corners (welding averages them off the snapped plane by a
-        # little): the hole's corners lie on it as flat as the wall's own
-        wall = mesh.vertices[np.unique(np.concatenate(own))]
-        normal, offset = fit_plane(wall)
-        plane = Plane(normal, offset) if normal @ facing > 0 else Plane(-normal, -offset)
+    facings = soup.normals()
+    for name, own, plane, wall in mesh_walls(mesh, lambda name: facings[int(name.split("_")[1])]):
         outline = shapely.union_all([shapely.Polygon(plane.to_2d(mesh.vertices[f])) for f in own])
         candidates = wall_candidates(plane, outline, points, normals, sigma, band)
         reveals = None
