@@ -38,7 +38,8 @@ class ModelSoup:
         """The soup of the model's polygons (or of those ``ids``, in that order)."""
         ids = sorted(model.polygons) if ids is None else list(ids)
         soup = Soup.from_polygons([model.planar_polygon(i) for i in ids],
-                                  [model.reference_plane(i) for i in ids])
+                                  [model.reference_plane(i) for i in ids],
+                                  [model.placement_information(i) for i in ids])
         first_ring = np.zeros(len(soup.ring_polygon), dtype=np.int64)
         ring_start = np.zeros(len(soup.ring_polygon), dtype=np.int64)
         seen: dict[int, int] = {}

@@ -12,7 +12,9 @@ Records, by kind:
   :class:`snapwright.model.Plane`'s (origin d n, axes from the normal alone).
 - ``polygon``: ``{"id", "plane", "outer": [[u, v], ...] counter-clockwise, "holes": [[[u, v], ...]]
   clockwise, "parent": id | None, "label": str, "segment": k | -1, "side_of": id | None}``;
-  ``side_of`` marks a side face extruded from a child polygon.
+  ``side_of`` marks a side face extruded from a child polygon; a polygon placed from photos also
+  has ``"information"``: [[3 x 3]] the inverse covariance (1 / m^2) of its corners as the photos
+  fix them (photo.accuracy), which bounds how far the snap moves it (snap.bounds).
 - ``segment``: ``{"id", "normal", "offset", "points": count}``: the plane fitted to a point-cloud
   segment, which polygons made from it are held near while snapping.
 - ``texture``: keyed by polygon id: ``{"polygon", "version" (the blob id in the store's textures
@@ -116,6 +118,11 @@ class Model:
         if segment is None:
             return None
         return np.r_[segment["normal"], segment["offset"]]
+
+    def placement_information(self, polygon_id: int) -> np.ndarray | None:
+        """(3, 3) how well the photos fix a polygon placed from them (inverse covariance), or None."""
+        information = self.polygons[polygon_id].get("information")
+        return None if information is None else np.asarray(information, dtype=np.float64)
 
     def polygons_on(self, plane_id: int) -> list[int]:
         return [i for i, p in self.polygons.items() if p["plane"] == plane_id]

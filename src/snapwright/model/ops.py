@@ -151,10 +151,14 @@ def _rings_of(shape: shapely.Polygon) -> list[list]:
 
 
 def new_polygon(change: Change, plane: int, rings: list, *, segment: int = -1, label: str = "",
-                parent: int | None = None, side_of: int | None = None) -> int:
+                parent: int | None = None, side_of: int | None = None,
+                information: np.ndarray | None = None) -> int:
+    """A new polygon record; ``information`` (3, 3) for one placed from photos (see Model)."""
     pid = change.new_id("polygon")
-    change.put("polygon", pid, _with_rings({"id": pid, "plane": plane, "parent": parent, "label": label,
-                                            "segment": segment, "side_of": side_of}, rings))
+    record = {"id": pid, "plane": plane, "parent": parent, "label": label, "segment": segment, "side_of": side_of}
+    if information is not None:
+        record["information"] = np.asarray(information, dtype=np.float64).tolist()
+    change.put("polygon", pid, _with_rings(record, rings))
     return pid
 
 
@@ -336,7 +340,9 @@ def sketch_on_shot(change: Change, args: dict, context: EditContext) -> set:
     ``shot``, each corner's ray met with a plane: ``plane`` a plane id, or "best" (the plane of the
     best-scoring segment); without ``plane``, the same polygon in further ``views`` ([{"shot",
     "points"}], corners in the same order) triangulated by DLT (a segment's plane within 10 degrees
-    adopted). Optional ``label``."""
+    adopted). Optional ``label``. The polygon keeps how well the photos fix it (its record's
+    ``information``), so that the snap moves it no further than that allows (snap.bounds)."""
+    from snapwright.photo.accuracy import placement_information, sketch_sigma
     from snapwright.photo.single_shot import lift_to_plane
     from snapwright.photo.sketch import check_sketch
     from snapwright.photo.triangulate import triangulate_polygon
@@ -371,6 +377,11 @@ def sketch_on_shot(change: Change, args: dict, context: EditContext) -> set:
             raise EditError(error.reason, "views") from None
         row, corners = found.plane, found.corners
         segment = best if found.adjusted else -1
+        # the pixel noise from the spare observations of the corners (3 unknowns each, 2 on a plane)
+        sigma = (sketch_sigma(found.residuals, 2) if found.adjusted else
+                 sketch_sigma(found.triangulated_residuals, 3))
+        information = placement_information(lambda views: triangulate_polygon(shots, views, candidate).corners,
+                                            sketches, sigma)
     else:
         if choice == "best":
             segment = _best_segment(photos, shot, pixels, context, required=True)
@@ -388,11 +399,12 @@ def sketch_on_shot(change: Change, args: dict, context: EditContext) -> set:
             corners = lift_to_plane(shot, pixels, row)
         except SnapwrightError as error:
             raise EditError(error.reason, "plane") from None
+        information = placement_information(lambda views: lift_to_plane(shot, views[0], row), [pixels])
     if plane_id is None:
         plane_id = new_plane(change, row[:3], float(row[3]), segment)
     flat = change.model.plane(plane_id).to_2d(corners)
     shape = _region(shapely.Polygon(flat), "points", context.scale)
-    return {new_polygon(change, plane_id, _rings_of(shape), segment=segment, label=label)}
+    return {new_polygon(change, plane_id, _rings_of(shape), segment=segment, label=label, information=information)}
 
 
 def _shot(photos, args: dict, name: str):

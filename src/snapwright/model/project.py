@@ -313,7 +313,8 @@ class Project:
             cloud = self.cloud()
             settings = PolygonizeSettings(StraightenSettings(polygonize["d_max"], polygonize["sigma_degrees"],
                                                              polygonize["lam"], polygonize["mu"]),
-                                          int(polygonize["min_points"]), float(polygonize["alpha_factor"]))
+                                          int(polygonize["min_points"]), float(polygonize["alpha_factor"]),
+                                          float(polygonize.get("spacing", 0.0)))   # projects before 2026-12-17: none
             seed = int(polygonize.get("seed", 0))
             context.points, context.labels = cloud["points"], cloud["labels"]
             context.polygonize = lambda plane, points, segment: segment_polygons(plane, points, segment, settings)[0]
@@ -417,7 +418,8 @@ def _write_reconstruction(store: Store, cloud: PointCloud, reconstruction, param
     store.set_meta("snap", _snap_meta(r_max, diagonal, settings))
     store.set_meta("polygonize", {"d_max": resolved["d_max"], "min_points": resolved["min_points"],
                                   "alpha_factor": settings.alpha_factor, "sigma_degrees": settings.sigma_degrees,
-                                  "lam": settings.lam, "mu": settings.mu, "seed": settings.seed})
+                                  "lam": settings.lam, "mu": settings.mu, "seed": settings.seed,
+                                  "spacing": spacing})
     store.set_meta("cloud_path", None if source is None else os.fspath(Path(source).resolve()))
     store.set_meta("reconstruction", reconstruction.report())
     if embed_cloud:

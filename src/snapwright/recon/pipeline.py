@@ -9,7 +9,7 @@ from __future__ import annotations
 import os
 import time
 from contextlib import contextmanager
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Callable
 
@@ -75,7 +75,8 @@ class ReconstructParams:
         "min_points": "fewest points of a segment or polygon (default max(12, 0.3%% of the points))",
         "alpha_factor": "alpha-shape radius as a multiple of the segment's in-plane point spacing",
         "d_max": "straightening: diameter of smooth regions, the smallest feature kept "
-                 "(default max(0.03 x diagonal, 4 x spacing))",
+                 "(default max(0.03 x diagonal, 4 x spacing); per outline at most a third of its width, "
+                 "not below 4 x spacing)",
         "sigma_degrees": "straightening: width of the normal-similarity weight (degrees)",
         "lam": "straightening: weight keeping normals near their PCA start (lambda)",
         "mu": "straightening: weight keeping vertices near their start (mu)",
@@ -187,7 +188,7 @@ def _reconstruct(cloud: PointCloud, debug_dir, progress, **params) -> Reconstruc
                 "epsilon": settings.epsilon or 0.01 * diagonal,
                 "cluster_epsilon": settings.cluster_epsilon or 5 * spacing,
                 "min_points": settings.min_points or max(12, int(0.003 * len(points))),
-                "d_max": settings.d_max or max(0.03 * diagonal, 4 * spacing)}
+                "d_max": settings.d_max or max(0.03 * diagonal, FEATURE_SPACINGS * spacing)}
     labels, fitted = segment_planes(points, normals, RansacSettings(
         resolved["epsilon"], resolved["cluster_epsilon"], int(resolved["min_points"]),
         settings.normal_threshold, seed=settings.seed), tree=tree)
@@ -207,7 +208,7 @@ def _reconstruct(cloud: PointCloud, debug_dir, progress, **params) -> Reconstruc
     drawings = []
     if pictures:
         from snapwright.recon import debug   # matplotlib only when pictures are asked for
-    polygonize = PolygonizeSettings(straighten, int(resolved["min_points"]), settings.alpha_factor)
+    polygonize = PolygonizeSettings(straighten, int(resolved["min_points"]), settings.alpha_factor, spacing)
     for segment, (plane, index) in enumerate(zip(planes, members)):
         report("polygons", 0.4 + 0.2 * segment / max(len(planes), 1))
         made, flat, components, seconds_spent = segment_polygons(plane, points[index], segment, polygonize)
@@ -282,6 +283,7 @@ def _reconstruct(cloud: PointCloud, debug_dir, progress, **params) -> Reconstruc
 # the dimensionless orthogonality terms does not depend on the cloud's unit; 30 makes the unit
 # about a metre for a typical house, the scale the thesis's weights were chosen at.
 LENGTH_UNITS_PER_DIAGONAL = 30
+FEATURE_SPACINGS = 4  # the smallest feature (d_max) spans at least this many point spacings
 
 
 def _noise(points: np.ndarray, labels: np.ndarray, planes: list[Plane]) -> float:
@@ -336,6 +338,7 @@ class PolygonizeSettings:
     straighten: StraightenSettings
     min_points: int          # fewest points of a polygon
     alpha_factor: float      # alpha = this x the in-plane mean spacing
+    spacing: float = 0.0     # the cloud's mean spacing: no ring's d_max goes below FEATURE_SPACINGS of it
 
 
 def segment_polygons(plane: Plane, points: np.ndarray, segment: int, settings: PolygonizeSettings
@@ -355,28 +358,51 @@ def segment_polygons(plane: Plane, points: np.ndarray, segment: int, settings: P
     seconds = time.perf_counter() - start
     made = []
     for shape, _ in components:
-        polygon = _straightened(orient(shape, 1.0), plane, segment, settings.straighten, raw)
+        polygon = _straightened(orient(shape, 1.0), plane, segment, settings, raw)
         if polygon is not None:
             made.append(polygon)
     return made, flat, components, seconds
 
 
-def _straightened(shape, plane: Plane, segment: int, settings: StraightenSettings,
+RING_FEATURES = 3   # a ring's width spans at least this many of its smallest features
+
+
+def _width(ring) -> float:
+    """The short side of the ring's minimum rotated rectangle."""
+    box = np.asarray(shapely.Polygon(ring).minimum_rotated_rectangle.exterior.coords)
+    return float(np.linalg.norm(np.diff(box[:3], axis=0), axis=1).min())
+
+
+def _within(settings: PolygonizeSettings, width: float) -> StraightenSettings:
+    """The straightening of a ring ``width`` wide: its feature size bounded by the ring's own size.
+
+    d_max is the smallest feature kept (thesis 5.4.2: no larger, or sharp features are smoothed
+    away); a ring only a few d_max wide (a chimney's side, a dormer's cheek) has edges of about
+    d_max, which the corner detection (5.4.3) cannot tell from rounded corners. The bound stops
+    where d_max's default does, at a few point spacings: below, a smooth region holds too few
+    points for its line (on sparse airborne roofs the outlines turned ragged).
+    """
+    d_max = settings.straighten.d_max
+    bound = max(width / RING_FEATURES, FEATURE_SPACINGS * settings.spacing)
+    return replace(settings.straighten, d_max=min(d_max, bound))
+
+
+def _straightened(shape, plane: Plane, segment: int, settings: PolygonizeSettings,
                   raw: np.ndarray) -> PlanarPolygon | None:
-    exterior = straighten_ring(np.asarray(shape.exterior.coords), settings)
+    own = _within(settings, _width(shape.exterior))
+    exterior = straighten_ring(np.asarray(shape.exterior.coords), own)
     if exterior is None:
         return None
-    refined = refine_edges(exterior, raw, settings.d_max)
+    refined = refine_edges(exterior, raw, own.d_max)
     if shapely.Polygon(refined).is_valid:
         exterior = refined
     outline = shapely.Polygon(exterior)
     holes, taken = [], []
     for interior in shape.interiors:
-        box = shapely.Polygon(interior).minimum_rotated_rectangle
-        sides = np.linalg.norm(np.diff(np.asarray(box.exterior.coords)[:3], axis=0), axis=1)
-        if sides.min() < settings.d_max:
+        width = _width(interior)
+        if width < settings.straighten.d_max:
             continue   # narrower than the smallest feature: a sampling gap, not an opening
-        hole = straighten_ring(np.asarray(interior.coords)[::-1], settings)
+        hole = straighten_ring(np.asarray(interior.coords)[::-1], _within(settings, width))
         if hole is None:
             continue
         ring = shapely.Polygon(hole)

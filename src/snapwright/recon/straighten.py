@@ -23,6 +23,10 @@
    corners come from a Douglas-Peucker simplification (tolerance d_max / 3)
    whose edges are refitted by least squares instead.  An outline dipping
    inside is a notch the polygon bridges: a scanner's gap at an edge.
+5. Once the corners are known (from either), each edge's line is fitted again
+   to all of the smoothed ring along it (away from its rounded corners and
+   notches, trimmed of outliers), and the corners move to the new crossings:
+   noise breaks an edge into runs, and a short run's line is tilted.
 
 Rings run with the region on their left (exterior counter-clockwise, holes
 clockwise), so normals point out of the region.
@@ -43,6 +47,7 @@ DEPARTURE = 0.5    # largest distance of the outline from the corner polygon, in
 MERGE_SPREAD = 2.5  # runs merge when one line fits them within this factor of their own spread
 RUN_EXTENT = 1.5   # shortest run of edge vertices that makes an edge line, in d_max
 CORNER_REACH = 3.0  # farthest a corner lies from the ends of its two runs, in their gap (>= d_max)
+REFIT_ROUNDS = 5    # most trimmed refits of an edge line (the inliers repeat after two or three)
 
 
 @dataclass(frozen=True)
@@ -72,7 +77,75 @@ def straighten_ring(ring: np.ndarray, settings: StraightenSettings) -> np.ndarra
         # too few straight runs, or runs that miss part of the outline (a ragged stretch
         # without edge vertices): corners from a simplification of the smoothed ring
         corners = simplified_corners(moved, settings.d_max)
-    return None if corners is None else _clean(corners, settings.d_max)
+        if corners is None:
+            return None
+    # jogs go before the refit, which would otherwise fit each side of a jog on its own
+    corners = _clean(corners, settings.d_max)
+    return None if corners is None else _clean(refit_edges(corners, moved, settings.d_max), settings.d_max)
+
+
+def refit_edges(corners: np.ndarray, ring: np.ndarray, d_max: float) -> np.ndarray:
+    """Corners where the lines fitted to every stretch of the ring along each edge cross.
+
+    A run of edge vertices may cover only part of its edge (noise breaks the rest into pieces
+    too short or too turned to count), and a short run's line is tilted by the noise. The
+    thesis fits its lines to the edge vertices (5.4.3); once the corners are known, all of the
+    smoothed ring along an edge, away from its rounded corners, belongs to that edge.
+    """
+    count = len(corners)
+    start, end = corners, np.roll(corners, -1, axis=0)
+    along = end - start
+    length = np.linalg.norm(along, axis=1)
+    unit = along / np.maximum(length, 1e-12)[:, None]
+    rel = ring[:, None] - start[None]                                   # (V, k, 2)
+    t = np.einsum("vkj,kj->vk", rel, unit)
+    outward = rel[..., 0] * unit[None, :, 1] - rel[..., 1] * unit[None, :, 0]   # counter-clockwise corners
+    distance = np.where(t < 0, np.linalg.norm(rel, axis=2),
+                        np.where(t > length, np.linalg.norm(ring[:, None] - end[None], axis=2), np.abs(outward)))
+    nearest = np.argmin(distance, axis=1)
+    lines = []
+    for k in range(count):
+        margin = min(d_max / 2, length[k] / 4)       # the smooth regions round a corner this far
+        # a notch, where the outline dips inside, is a scanner's gap the edge bridges (as in _departure)
+        mine = (nearest == k) & (t[:, k] > margin) & (t[:, k] < length[k] - margin) \
+            & (outward[:, k] >= -DEPARTURE * d_max)
+        lines.append(_robust_line(ring[mine], unit[k]) if mine.sum() >= 3 else (start[k], unit[k]))
+    refitted = corners.copy()
+    for k in range(count):
+        (ca, da), (cb, db) = lines[k - 1], lines[k]
+        corner = _crossing(ca, da, cb, db)
+        if corner is not None and np.linalg.norm(corner - corners[k]) <= d_max:
+            refitted[k] = corner
+    return refitted
+
+
+def _robust_line(points: np.ndarray, direction: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(centre, unit direction along ``direction``) of the points' line, refitted without the
+    points beyond 2.5 robust deviations (the rim of a notch, a stray bump) until they repeat."""
+    centre, fitted = _principal_line(points, direction)
+    keep = np.ones(len(points), bool)
+    for _ in range(REFIT_ROUNDS):
+        offset = (points - centre) @ np.array([-fitted[1], fitted[0]])
+        inliers = np.abs(offset) <= 2.5 * 1.4826 * np.median(np.abs(offset[keep]))
+        if inliers.sum() < 3 or (inliers == keep).all():
+            break
+        keep = inliers
+        centre, fitted = _principal_line(points[keep], fitted)
+    return centre, fitted
+
+
+def _principal_line(points: np.ndarray, direction: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    centre = points.mean(axis=0)
+    _, _, vt = np.linalg.svd(points - centre, full_matrices=False)
+    return centre, vt[0] if vt[0] @ direction >= 0 else -vt[0]
+
+
+def _crossing(ca: np.ndarray, da: np.ndarray, cb: np.ndarray, db: np.ndarray) -> np.ndarray | None:
+    """Where the line through ``ca`` along ``da`` meets the one through ``cb`` along ``db``; None if parallel."""
+    cross = da[0] * db[1] - da[1] * db[0]
+    if abs(cross) < 1e-6:
+        return None
+    return ca + ((cb - ca)[0] * db[1] - (cb - ca)[1] * db[0]) / cross * da
 
 
 def _departure(corners: np.ndarray, ring: np.ndarray) -> float:
@@ -112,13 +185,8 @@ def simplified_corners(ring: np.ndarray, d_max: float) -> np.ndarray | None:
     corners = []
     for k, ((ca, da, _, last_a, _), (cb, db, first_b, _, _)) in enumerate(zip(lines, lines[1:] + lines[:1])):
         fallback = ring[index[(k + 1) % len(index)]]
-        cross = da[0] * db[1] - da[1] * db[0]
-        if abs(cross) < 1e-6:
-            corners.append(fallback)
-            continue
-        s = ((cb - ca)[0] * db[1] - (cb - ca)[1] * db[0]) / cross
-        corner = ca + s * da
-        corners.append(corner if np.linalg.norm(corner - fallback) <= d_max else fallback)
+        corner = _crossing(ca, da, cb, db)
+        corners.append(corner if corner is not None and np.linalg.norm(corner - fallback) <= d_max else fallback)
     return np.array(corners)
 
 
@@ -274,8 +342,7 @@ def detect_corners(points: np.ndarray, normals: np.ndarray, isolated: np.ndarray
         if abs(cross) < np.sin(np.radians(settings.edge_degrees)):
             corners += [last_a, first_b]            # a step between parallel edges
             continue
-        s = ((cb - ca)[0] * db[1] - (cb - ca)[1] * db[0]) / cross
-        corner = ca + s * da
+        corner = _crossing(ca, da, cb, db)
         gap = max(float(np.linalg.norm(first_b - last_a)), settings.d_max)
         reach = max(np.linalg.norm(corner - last_a), np.linalg.norm(corner - first_b))
         if reach > CORNER_REACH * gap or outline.distance(shapely.Point(corner)) > settings.d_max:
@@ -327,9 +394,7 @@ def _cyclic_runs(flags: np.ndarray) -> list[np.ndarray]:
 
 def _fit_line(points: np.ndarray):
     """(centre, unit direction along the run, first and last vertex projected onto the line)."""
-    centre = points.mean(axis=0)
-    _, _, vt = np.linalg.svd(points - centre, full_matrices=False)
-    direction = vt[0] if vt[0] @ (points[-1] - points[0]) >= 0 else -vt[0]
+    centre, direction = _principal_line(points, points[-1] - points[0])
     project = lambda x: centre + ((x - centre) @ direction) * direction
     return centre, direction, project(points[0]), project(points[-1]), points
 

@@ -545,15 +545,36 @@ def _walls(partition: _Partition, left: dict[tuple[int, int], int], corners: _Co
         while (following := successor(run[-1])) is not None and following is not first:
             run.append(following)
         used.update(run)
-        columns = [run[0][0]] + [p[1] for p in run]
-        bottom = [corners.at(run[0][3], columns[0])] + [corners.at(p[3], p[1]) for p in run]
-        top = [corners.at(run[0][2], columns[0])] + [corners.at(p[2], p[1]) for p in run]
-        rising = corners.between(columns[-1], bottom[-1], top[-1])
-        falling = corners.between(columns[0], bottom[0], top[0])[::-1]
-        ring = drop_cyclic_repeats(bottom + rising + top[::-1] + falling)
-        if len(set(ring)) >= 3:
-            walls.append(np.asarray(ring, dtype=np.int64))
+        for stretch in _straight_stretches(run, partition.xy, partition.eps):
+            columns = [stretch[0][0]] + [p[1] for p in stretch]
+            bottom = [corners.at(stretch[0][3], columns[0])] + [corners.at(p[3], p[1]) for p in stretch]
+            top = [corners.at(stretch[0][2], columns[0])] + [corners.at(p[2], p[1]) for p in stretch]
+            rising = corners.between(columns[-1], bottom[-1], top[-1])
+            falling = corners.between(columns[0], bottom[0], top[0])[::-1]
+            ring = drop_cyclic_repeats(bottom + rising + top[::-1] + falling)
+            if len(set(ring)) >= 3:
+                walls.append(np.asarray(ring, dtype=np.int64))
     return walls
+
+
+def _straight_stretches(run: list[tuple], xy: np.ndarray, eps: float) -> list[list[tuple]]:
+    """The run of wall pieces cut into stretches whose columns all lie within ``eps`` of the line
+    through the stretch's ends: each piece continues the last one straight, but a very short
+    piece between two slightly turned ones passes that test while the wall bends (city3d
+    building_30: 2.8 degrees across a 1 mm piece), and a bent wall opens the project."""
+    stretches, current = [], [run[0]]
+    for piece in run[1:]:
+        start, end = xy[current[0][0]], xy[piece[1]]
+        along = end - start
+        length = max(float(np.hypot(*along)), 1e-300)
+        inner = xy[[p[1] for p in current]]
+        off = np.abs(along[0] * (inner[:, 1] - start[1]) - along[1] * (inner[:, 0] - start[0])) / length
+        if off.max() <= eps:
+            current.append(piece)
+        else:
+            stretches.append(current)
+            current = [piece]
+    return stretches + [current]
 
 
 def _outline_loops(outline: list[tuple[int, int]], xy: np.ndarray) -> list[list[int]]:

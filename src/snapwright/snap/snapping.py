@@ -10,6 +10,7 @@ import numpy as np
 import shapely
 from scipy.spatial import cKDTree
 
+from snapwright.snap.bounds import within_bounds
 from snapwright.snap.optimize import Weights, gauss_newton_step
 from snapwright.snap.prune import global_prune, local_prune, vertex_edge_distance
 from snapwright.snap.search import Matches, find_matches, polygons_in_reach
@@ -102,14 +103,17 @@ def search_and_prune(soup: Soup, r_max: float, active: np.ndarray | None = None,
     """The pruned matches of the soup as it stands, how many each rule pruned, and the seconds spent.
 
     With ``active`` (V,) bool only matches there are searched and pruned; ``fixed`` are kept.
+    Found matches that would move a polygon placed from photos beyond its bound are refused
+    (:mod:`snapwright.snap.bounds`).
     """
     clock = time.perf_counter()
     found, radii = find_matches(soup, r_max, active)
+    positions = soup.positions()
+    found, beyond = within_bounds(soup, found, positions)
     if fixed is not None:
         found = found | fixed
     seconds = {"search": time.perf_counter() - clock}
     clock = time.perf_counter()
-    positions = soup.positions()
     if active is None:
         matches, local = local_prune(soup, found, positions)
         matches, global_ = global_prune(soup, matches, positions, reach=radii.r)
@@ -121,7 +125,8 @@ def search_and_prune(soup: Soup, r_max: float, active: np.ndarray | None = None,
         judged, global_ = global_prune(soup, judged, positions, active, radii.r)
         matches = judged | rest
     seconds["pruning"] = time.perf_counter() - clock
-    return matches, {**local, **global_}, seconds
+    bound = {"photo bound": beyond} if soup.information is not None else {}
+    return matches, {**local, **global_, **bound}, seconds
 
 
 def resnap(soup: Soup, matches: Matches, changed: np.ndarray, settings: SnapSettings) -> SnapState:

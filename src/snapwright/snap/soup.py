@@ -43,13 +43,18 @@ class Soup:
     pred: np.ndarray          # (V,) previous vertex on its ring
     ring_is_hole: np.ndarray  # (R,) bool
     ring_polygon: np.ndarray  # (R,)
+    # (P, 3, 3) inverse covariances (1 / length^2) of polygons placed from photos, zero for the
+    # others; None: no polygon is (snap.bounds limits how far the snap moves them)
+    information: np.ndarray | None = None
     _rings: dict = field(default_factory=dict, init=False, repr=False)   # topology never changes
 
     @classmethod
     def from_polygons(cls, polygons: list[PlanarPolygon],
-                      references: list[np.ndarray | None] | None = None) -> "Soup":
+                      references: list[np.ndarray | None] | None = None,
+                      information: list[np.ndarray | None] | None = None) -> "Soup":
         """The soup of ``polygons``; each is held near ``references[i]`` ((4,) n, d; None: free)
-        or, without references, near its own plane when it came from a segment."""
+        or, without references, near its own plane when it came from a segment; ``information[i]``
+        (3, 3) the accuracy of a polygon placed from photos (None: not placed from photos)."""
         origins, axes1, axes2, reference = [], [], [], []
         xy, owner, ring_of, succ, hole, ring_polygon = [], [], [], [], [], []
         count = 0
@@ -88,7 +93,8 @@ class Soup:
                    np.concatenate(xy) if xy else np.zeros((0, 2)),
                    np.concatenate(owner) if owner else np.zeros(0, np.int64),
                    np.concatenate(ring_of) if ring_of else np.zeros(0, np.int64),
-                   succ_all, pred_all, np.array(hole, dtype=bool), np.array(ring_polygon, dtype=np.int64))
+                   succ_all, pred_all, np.array(hole, dtype=bool), np.array(ring_polygon, dtype=np.int64),
+                   _information(information, len(polygons)))
 
     @property
     def polygon_count(self) -> int:
@@ -181,7 +187,8 @@ class Soup:
                     self.segments[polygons], [self.labels[i] for i in polygons], self.xy[vertices],
                     polygon_number[self.polygon[vertices]], ring_number[self.ring[vertices]],
                     vertex_number[self.succ[vertices]], vertex_number[self.pred[vertices]],
-                    self.ring_is_hole[rings], polygon_number[self.ring_polygon[rings]])
+                    self.ring_is_hole[rings], polygon_number[self.ring_polygon[rings]],
+                    None if self.information is None else self.information[polygons])
         # the rings in order, walked once on the whole soup, serve every part taken from it
         soup._rings = {k: [vertex_number[r] for r in self.rings_of(int(p))] for k, p in enumerate(polygons)}
         return SoupPart(soup, polygons, vertices, polygon_number, vertex_number)
@@ -190,6 +197,14 @@ class Soup:
         p = self.polygon[vertices]
         xy = self.xy[vertices]
         return self.origins[p] + xy[:, :1] * self.axes1[p] + xy[:, 1:] * self.axes2[p]
+
+
+def _information(given: list[np.ndarray | None] | None, count: int) -> np.ndarray | None:
+    """(count, 3, 3) of the given matrices (zero where None), or None when none is given."""
+    if given is None or all(g is None for g in given):
+        return None
+    return np.array([np.zeros((3, 3)) if g is None else np.asarray(g, dtype=np.float64).reshape(3, 3)
+                     for g in given]).reshape(count, 3, 3)
 
 
 def _numbering(count: int, kept: np.ndarray) -> np.ndarray:
