@@ -328,3 +328,65 @@ def test_a_step_is_a_wall_line_when_it_goes_on_past_the_ends_with_the_wall_insid
     sill[147:150, 150:350] = 170                    # a light band along the top, 50 px past either corner
     sill[150:153, 200:300] = 40                     # the glass up to the top
     assert not on_wall(sill, 150.0)
+
+
+def _framed_window_photo(frame: int, transom: int | None) -> np.ndarray:
+    """A colour photo: a red brick-toned wall (BGR 60, 80, 150, noise 6) with an opening at x
+    200..300, y 150..230, a light frame (190, 195, 200) ``frame`` px wide round dark blue glass
+    (90, 60, 40) and, from row ``transom``, a bar of the frame's colour 3 px high across it."""
+    rng = np.random.default_rng(11)
+    image = np.empty((300, 400, 3))
+    image[:] = [60.0, 80.0, 150.0]
+    image[150:230, 200:300] = [190.0, 195.0, 200.0]
+    image[150 + frame:230 - frame, 200 + frame:300 - frame] = [90.0, 60.0, 40.0]
+    if transom is not None:
+        image[transom:transom + 3, 200:300] = [190.0, 195.0, 200.0]
+    return np.clip(np.rint(image + rng.normal(0, 6, image.shape)), 0, 255).astype(np.uint8)
+
+
+@pytest.mark.parametrize("frame, transom, top", [(3, 161, 161.0), (8, None, 158.0)])
+def test_with_the_photo_a_line_without_the_wall_outside_it_moves_out_to_the_outline(frame, transom, top):
+    """The top segment is a transom's upper edge 11 px inside the opening (glass on both sides of
+    the bar), or the glass's edge inside a frame 8 px wide (the frame outside it): both further
+    inside than the nested steps reach (NESTED_STEP), and neither has the wall outside it. With the
+    photo the top edge moves out to the nearest step that has: the opening's (issue 10: transoms,
+    mullions and a wide frame on the synthetic networks)."""
+    photo = _framed_window_photo(frame, transom)
+    segments = np.concatenate([_rectangle_lines(200, 150, 300, 230)[1:], [[200.0, top, 300.0, top]]])
+    sketch = OPENING + [[-4.0, 8.0], [5.0, 10.0], [4.0, 3.0], [-5.0, -2.0]]
+    plain = snap_sketch(sketch, segments, distance_tolerance=12.0)
+    assert plain.snapped.all() and np.abs(plain.corners[:2, 1] - top).max() < 0.5
+    refined = snap_sketch(sketch, segments, distance_tolerance=12.0, image=photo)
+    assert refined.snapped.all()
+    assert np.hypot(*(refined.corners - OPENING).T).max() < 1.0, refined.corners
+
+
+def test_with_a_colour_photo_two_unmatched_edges_of_one_grey_are_found_as_unlike_the_wall():
+    """Blue glass in a red wall of one grey, segments on the left and bottom only: the top edge has
+    an unmatched neighbour (the right), so neither its neighbours' step ends nor the colour
+    without the grey (only between two snapped neighbours) place it; the step where the photo
+    turns from unlike the wall to the wall's colour, outward, does, and then the right edge."""
+    rng = np.random.default_rng(12)
+    image = np.empty((300, 400, 3))
+    image[:] = [60.0, 80.0, 160.0]                                              # grey 101.6
+    image[150:230, 200:300] = [160.0, 111.3, 60.0]                              # grey 101.6
+    photo = np.clip(np.rint(image + rng.normal(0, 2, image.shape)), 0, 255).astype(np.uint8)
+    segments = _rectangle_lines(200, 150, 300, 230)[2:]                         # bottom and left
+    sketch = OPENING + [[-4.0, -6.0], [5.0, 5.0], [4.0, 3.0], [-5.0, -2.0]]
+    refined = snap_sketch(sketch, segments, distance_tolerance=12.0, image=photo)
+    assert refined.snapped.all() and (refined.segment[:2] == -1).all()
+    assert np.hypot(*(refined.corners - OPENING).T).max() < 1.0, refined.corners
+
+
+def test_with_the_photo_a_line_through_one_wrong_end_turns_onto_the_outline():
+    """The top segment runs from the opening's top left corner to 8 px down its right side (over
+    the frame and the glass): no line parallel to it has the wall outside it all along, and the
+    top edge turns onto the outline (issue 10: a faint top put through one wrong step end)."""
+    photo = _framed_window_photo(3, None)
+    segments = np.concatenate([_rectangle_lines(200, 150, 300, 230)[1:], [[200.0, 150.5, 300.0, 158.0]]])
+    sketch = OPENING + [[-4.0, 3.0], [5.0, 8.0], [4.0, 3.0], [-5.0, -2.0]]
+    plain = snap_sketch(sketch, segments, distance_tolerance=12.0)
+    assert np.abs(plain.corners[1] - [300.0, 158.0]).max() < 0.5
+    refined = snap_sketch(sketch, segments, distance_tolerance=12.0, image=photo)
+    assert refined.snapped.all()
+    assert np.hypot(*(refined.corners - OPENING).T).max() < 1.0, refined.corners

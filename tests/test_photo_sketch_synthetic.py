@@ -71,6 +71,21 @@ windows, 2.0-2.3 px off (2). Not kept: a bar test (an edge whose stripe has one 
 sides, a transom's glass, counts as unmatched) fixed 3 and lost 23 (690 of 730; 683 at a looser
 share; 655 in grey): a frame's two sides are often of one colour too.
 
+Later again (issue 10, the wall outside, photo/sketch.py): 265 -> 279 of 280; gable seed 2 189 ->
+190 of 190; hip seed 1 256 -> 259 of 260; 710 -> 728 of 730 (this module's loop on all three
+networks). An outline has the wall outside it: a line whose outside strip is about as unlike the
+wall (the median colour of the ring round the sketch) as its inside, the inside itself unlike the
+wall, moves out to the nearest step that has the wall outside it (the transoms and mullions 7-12
+px inside, the glass's edge inside a wide frame), or turns onto one (a top put through one wrong
+step end); an edge still unmatched is searched for a step where the photo turns to the wall's
+colour outward (the faint tops of small steep windows: dark blue glass against dark red brick),
+also where the grey's strongest step was the eaves', and a line with the wall inside it and the
+roof outside is not taken. On other sketch seeds (the same loop) 10-19: 703 -> 726, 20-29: 696 ->
+723, 30-39: 708 -> 726 of 730, and sketches 5 px off 709 -> 730; no sketch lost. Left (2, seeds
+0-9): a top sketched 13 px off at one end (beyond the tolerance; the right side's step runs on into
+the brick past the corner) on gable seed 1, and a top whose colour step stands 7.4 spreads out of
+its band's lines, under SEARCH_CONTRAST, on hip seed 1.
+
 Tried this session and not kept (rates with the nested rule, each on that experiment's textures):
 ambient occlusion of reveals and panes by the recess's sky view (14 % on the old textures: it dims
 the light frames and reveals to the wall's tone); mid-tone frames in plaster walls (51 %, but
@@ -146,4 +161,4 @@ def test_ten_pixel_window_sketches_snap_within_two_pixels_on_segments(sightings)
 def test_ten_pixel_window_sketches_snap_within_two_pixels_with_the_photo(sightings):
     within, total = share_within_two_pixels(sightings, photo=True)
     assert total >= 200
-    assert within >= 0.93 * total, (within, total)
+    assert within >= 0.98 * total, (within, total)

@@ -15,7 +15,10 @@ others. :func:`outermost_step` follows nested steps outward from a snapped line,
 fits a line below the samples, :func:`step_end` finds where a step along a line stops,
 :func:`pivoted_line` the strongest line through a given point, :func:`wall_step` and
 :func:`wall_line` whether a step lies on the wall (it goes on past the edge's ends with the wall inside it there). A band samples
-the grey of a colour photo, or its colour without the grey (``chroma``), where two colours of one grey meet.
+the grey of a colour photo, or its colour without the grey (``chroma``), where two colours of one grey meet,
+or how unlike the wall round a sketch (:func:`wall_round`) each sample is (``unlike``):
+:func:`strip_unlikeness` tells whether the wall lies outside a line, :func:`wall_outside` finds the
+nearest step that has it there.
 """
 
 from __future__ import annotations
@@ -36,6 +39,10 @@ COARSE_ALONG = 32
 #: the strips either side of a step whose intensity tells a wall line from an outline: from half a
 #: pixel to this many pixels from it (a mortar line is 1-2 px wide, a brick course 4-6 px high)
 WALL_STRIP = 3.0
+#: the tilted lines :func:`wall_outside` looks at: end offsets on a grid of TILTED_CELLS cells a
+#: side, the strongest TILTED_TRIES falls among them tested for the wall outside
+TILTED_CELLS = 24
+TILTED_TRIES = 8
 #: grey from BGR (ITU-R 601, as cv2.cvtColor)
 BGR_WEIGHTS = np.array([0.114, 0.587, 0.299], dtype=np.float32)
 
@@ -67,16 +74,26 @@ class EdgeBand:
         each the mean derivative along the line and that mean over its standard error, over the
         samples along the edge that ``rows`` (a boolean mask over ``t``) picks (default: the
         middle, ``inner``)."""
-        o1, o2 = np.broadcast_arrays(np.asarray(o1, dtype=np.float64), np.asarray(o2, dtype=np.float64))
-        shape = o1.shape
-        picked = np.flatnonzero(self.inner if rows is None else rows)
-        if len(picked) == 0:
+        values, shape = self._along(o1, o2, rows)
+        if values is None:
             return np.zeros(shape), np.zeros(shape)
-        values = self.sampled(self.derivative, o1, o2, picked)
         mean = values.mean(axis=1, dtype=np.float64)
         spread = values.std(axis=1)
-        significance = mean / np.maximum(spread / np.sqrt(len(picked)), 1e-6)   # samples >= 1 px apart
+        significance = mean / np.maximum(spread / np.sqrt(values.shape[1]), 1e-6)   # samples >= 1 px apart
         return mean.reshape(shape), significance.reshape(shape)
+
+    def contrast(self, o1: np.ndarray, o2: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
+        """The contrast alone of :meth:`profile` (no spread to take: a search's many lines)."""
+        values, shape = self._along(o1, o2, rows)
+        return np.zeros(shape) if values is None else values.mean(axis=1, dtype=np.float64).reshape(shape)
+
+    def _along(self, o1: np.ndarray, o2: np.ndarray, rows: np.ndarray | None
+               ) -> tuple[np.ndarray | None, tuple[int, ...]]:
+        """The derivative along the lines of :meth:`profile` (None where ``rows`` picks nothing),
+        and the lines' shape."""
+        o1, o2 = np.broadcast_arrays(np.asarray(o1, dtype=np.float64), np.asarray(o2, dtype=np.float64))
+        picked = np.flatnonzero(self.inner if rows is None else rows)
+        return (self.sampled(self.derivative, o1, o2, picked) if len(picked) else None), o1.shape
 
     def sampled(self, field: np.ndarray, o1: np.ndarray, o2: np.ndarray, picked: np.ndarray) -> np.ndarray:
         """(C, len(picked)) the band's ``field`` (J, S) (``derivative`` or ``level``) along the C lines
@@ -94,9 +111,18 @@ class EdgeBand:
         return np.take(rows, flat) * (1.0 - frac) + np.take(rows, flat + 1) * frac
 
 
+def checked_image(image: np.ndarray) -> np.ndarray:
+    """The photo as an array; a SnapwrightError unless it is grey (H, W) or colour (H, W, C)."""
+    image = np.asarray(image)
+    if image.ndim not in (2, 3) or image.size == 0:
+        raise SnapwrightError(f"expected a grey (H, W) or colour (H, W, 3) image, got shape {image.shape}", "image")
+    return image
+
+
 def edge_band(image: np.ndarray, start: np.ndarray, end: np.ndarray, outward: np.ndarray, reach: float,
               trim: float = 0.15, beyond: float = 0.0, across: float = FINEST_ACROSS,
-              along: float | None = None, chroma: bool = False) -> EdgeBand | None:
+              along: float | None = None, chroma: bool = False,
+              unlike: np.ndarray | None = None) -> EdgeBand | None:
     """The band of ``reach`` pixels either side of the edge ``start`` -> ``end`` (pixels, the
     network's convention: top-left pixel centre at 0.5, 0.5) in ``image`` (grey or BGR, read with
     its border replicated), sampled ``across`` pixels apart across the edge and ``along`` pixels
@@ -104,10 +130,10 @@ def edge_band(image: np.ndarray, start: np.ndarray, end: np.ndarray, outward: np
     pixels before the edge's start to as far past its end; its middle leaves a ``trim`` share of
     its length out at either end (where the neighbouring edges' corners are). ``outward`` a vector
     on the side that counts as outside; ``chroma``: a colour image's colour without its grey (along
-    the band's main axis of it) instead of its grey. None for an edge shorter than 3 samples."""
-    image = np.asarray(image)
-    if image.ndim not in (2, 3) or image.size == 0:
-        raise SnapwrightError(f"expected a grey (H, W) or colour (H, W, 3) image, got shape {image.shape}", "image")
+    the band's main axis of it) instead of its grey; ``unlike`` (a colour of the image's kind, grey or
+    BGR): each sample's distance from it instead (how unlike the wall, :class:`Wall`, it is).
+    None for an edge shorter than 3 samples."""
+    image = checked_image(image)
     start, end = np.asarray(start, dtype=np.float64), np.asarray(end, dtype=np.float64)
     length = float(np.hypot(*(end - start)))
     along = max(1.0, length / MAX_ALONG) if along is None else along
@@ -125,7 +151,9 @@ def edge_band(image: np.ndarray, start: np.ndarray, end: np.ndarray, outward: np
     map_x = np.float32(start[0] - 0.5) + t32 * np.float32(d[0]) + s32 * np.float32(normal[0])     # (J, S)
     map_y = np.float32(start[1] - 0.5) + t32 * np.float32(d[1]) + s32 * np.float32(normal[1])
     band = cv2.remap(image, map_x, map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE).astype(np.float32)
-    if band.ndim == 3 and chroma and band.shape[2] >= 3:
+    if unlike is not None:
+        band = _distance(band, unlike)
+    elif band.ndim == 3 and chroma and band.shape[2] >= 3:
         band = _chroma(band[..., :3])
     elif band.ndim == 3:
         band = band[..., :3] @ BGR_WEIGHTS if band.shape[2] >= 3 else band[..., 0]
@@ -140,6 +168,106 @@ def _chroma(band: np.ndarray) -> np.ndarray:
     flat = colour.reshape(-1, 3)
     _, vectors = np.linalg.eigh(np.cov(flat, rowvar=False))
     return (colour @ vectors[:, -1].astype(np.float32)).astype(np.float32)
+
+
+def _distance(samples: np.ndarray, colour: np.ndarray) -> np.ndarray:
+    """The samples' (grey (J, S), or colour (J, S, C)) distance from ``colour``, in grey levels
+    (fewer than three channels: the first one's)."""
+    colour = np.asarray(colour, dtype=np.float32).reshape(-1)
+    if samples.ndim == 2 or samples.shape[-1] < 3:
+        grey = samples if samples.ndim == 2 else samples[..., 0]
+        return np.abs(grey - colour[0]).astype(np.float32)
+    return np.sqrt(((samples[..., :3] - colour[:3]) ** 2).sum(axis=-1)).astype(np.float32)
+
+
+@dataclass(frozen=True)
+class Wall:
+    """The wall round a sketch: its median ``colour`` (grey: one value) and ``spread``, the median
+    distance of its samples from that colour (its texture), in grey levels."""
+
+    colour: np.ndarray
+    spread: float
+
+
+def wall_round(image: np.ndarray, corners: np.ndarray, outwards: list[np.ndarray], near: float,
+               far: float) -> Wall:
+    """The :class:`Wall` of the ring from ``near`` to ``far`` pixels outside the polygon ``corners``
+    (K, 2), ``outwards[i]`` edge i's outward unit normal, sampled about a pixel apart (COARSE_ALONG
+    samples along an edge at most): round a sketched window, the wall's."""
+    image = checked_image(image)
+    count = len(corners)
+    map_x, map_y = [], []
+    for i in range(count):
+        a, b = corners[i], corners[(i + 1) % count]
+        t = np.linspace(0.0, 1.0, int(np.clip(np.hypot(*(b - a)), 2, COARSE_ALONG)))[:, None]
+        s = np.linspace(near, far, int(np.clip(far - near, 2, 8)))[None, :]
+        map_x.append((a[0] - 0.5 + t * (b[0] - a[0]) + s * outwards[i][0]).ravel())
+        map_y.append((a[1] - 0.5 + t * (b[1] - a[1]) + s * outwards[i][1]).ravel())
+    xs = np.concatenate(map_x).astype(np.float32)[None, :]
+    ys = np.concatenate(map_y).astype(np.float32)[None, :]
+    samples = cv2.remap(image, xs, ys, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE).astype(np.float32)
+    samples = samples.reshape(-1) if image.ndim == 2 else samples.reshape(-1, image.shape[2])[:, :3]
+    colour = np.median(samples, axis=0).reshape(-1)
+    return Wall(colour, float(np.median(_distance(samples[None], colour))))
+
+
+def strip_unlikeness(band: EdgeBand, o1: np.ndarray, o2: np.ndarray | None = None
+                     ) -> tuple[np.ndarray, np.ndarray]:
+    """For the lines with end offsets ``o1``, ``o2`` (default: parallel to the band's edge, at
+    ``o1``): how unlike the wall the photo is in the strip inside each and in the strip outside
+    (from half a pixel to WALL_STRIP from it, at FINEST_ACROSS samples; wider, as the derivative's
+    scale is, on coarser ones: :func:`strip_width`), medians along the band's middle, each (len(o1),);
+    ``band`` samples the unlikeness (``edge_band(..., unlike=)``). An outline separates the
+    opening's inside from the wall, so its outside is the wall's; a bar across the window (a
+    transom, a mullion) has glass on both sides, a glass pane's edge the frame outside it."""
+    o1 = np.asarray(o1, dtype=np.float64).reshape(-1)
+    o2 = o1 if o2 is None else np.asarray(o2, dtype=np.float64).reshape(-1)
+    scale = strip_width(band.across) / WALL_STRIP
+    across = np.arange(0.5 * scale, WALL_STRIP * scale + 1e-9, band.across)
+    shifts = np.concatenate([-across, across])[None, :]
+    level = band.sampled(band.level, (o1[:, None] + shifts).ravel(), (o2[:, None] + shifts).ravel(),
+                         np.flatnonzero(band.inner))
+    level = np.median(level, axis=1).reshape(len(o1), 2, len(across)).mean(axis=2)
+    return level[:, 0], level[:, 1]
+
+
+def strip_width(across: float) -> float:
+    """How far from a line :func:`strip_unlikeness` reads, on a band of samples ``across`` pixels
+    apart: WALL_STRIP on the finest, in proportion on coarser ones (a 12-megapixel photo's band
+    edges are as many samples wide as a small photo's)."""
+    return WALL_STRIP * max(1.0, across / FINEST_ACROSS)
+
+
+def wall_outside(band: EdgeBand, low: float, high: float, share: float, min_significance: float) -> Step | None:
+    """The innermost step between the offsets ``low`` and ``high`` of a band that samples how unlike
+    the wall the photo is (``edge_band(..., unlike=)``) whose outside is at most ``share`` of the
+    inside's: where the unlikeness falls outward (a local minimum of its derivative, of
+    ``min_significance`` standard errors) with the wall outside it (:func:`strip_unlikeness`); with
+    none parallel to the band's edge, the strongest such fall among the lines tilted within that
+    stretch (the edge's line went through one wrong end). None when there is none."""
+    at = np.arange(low, high + 1e-9, band.across)
+    contrast, significance = band.profile(at, at)
+    padded = np.concatenate([[np.inf], contrast, [np.inf]])
+    falls = np.flatnonzero((contrast <= padded[:-2]) & (contrast <= padded[2:]) & (significance <= -min_significance))
+    if len(falls):
+        inside, outside = strip_unlikeness(band, at[falls])
+        walled = falls[outside <= share * inside]
+        if len(walled):
+            o = float(at[walled[0]])
+            return _step(band, *_tilted(band, o, o, -1.0, 2 * band.across, band.across))
+    spacing = max(band.across, (high - low) / TILTED_CELLS)
+    grid = np.arange(low, high + 1e-9, spacing)
+    a, b = (v.ravel() for v in np.meshgrid(grid, grid, indexing="ij"))
+    contrast, significance = band.profile(a, b)
+    order = np.argsort(contrast)
+    order = order[(significance[order] <= -min_significance)][:TILTED_TRIES]
+    if len(order) == 0:
+        return None
+    inside, outside = strip_unlikeness(band, a[order], b[order])
+    walled = order[outside <= share * inside]
+    if len(walled) == 0:
+        return None
+    return _step(band, *_tilted(band, float(a[walled[0]]), float(b[walled[0]]), -1.0, spacing, band.across))
 
 
 @dataclass(frozen=True)
@@ -175,11 +303,11 @@ def _tilted(band: EdgeBand, o1: float, o2: float, polarity: float, reach: float,
     for spacing, extent, rows in ((step, reach, _thinned(band.inner)), (step / 4, step, None)):
         grid = np.arange(-extent, extent + 1e-9, spacing)
         a, b = np.meshgrid(o1 + grid, o2 + grid, indexing="ij")
-        contrast, _ = band.profile(a, b, rows)
+        contrast = band.contrast(a, b, rows)
         i, j = np.unravel_index(int(np.argmax(polarity * contrast)), contrast.shape)
         o1, o2 = float(a[i, j]), float(b[i, j])
     spacing = step / 4
-    values, _ = band.profile(o1 + np.array([-spacing, 0.0, spacing]), o2 + np.array([-spacing, 0.0, spacing]))
+    values = band.contrast(o1 + np.array([-spacing, 0.0, spacing]), o2 + np.array([-spacing, 0.0, spacing]))
     values = polarity * values
     curvature = values[0] - 2 * values[1] + values[2]
     if curvature < 0:
@@ -212,7 +340,7 @@ def outermost_step(band: EdgeBand, inner: float, outer: float, min_share: float,
     """
     step = band.across
     offsets = np.arange(-inner, outer + stripe + 1e-9, step)     # the band must reach this far
-    contrast, _ = band.profile(offsets, offsets)
+    contrast = band.contrast(offsets, offsets)
     value = np.abs(contrast)
     within = offsets <= outer + 1e-9
     if within.sum() < 3 or not value[within].max() > 0:
@@ -263,7 +391,7 @@ def outermost_step(band: EdgeBand, inner: float, outer: float, min_share: float,
     sign = np.sign(contrast)
 
     def runs_on(j: int) -> bool:                  # past the edge's ends, as a sill or a string course
-        beyond, _ = band.profile(offsets[j:j + 1] - tilt, offsets[j:j + 1] + tilt, outside)
+        beyond = band.contrast(offsets[j:j + 1] - tilt, offsets[j:j + 1] + tilt, outside)
         return bool(outside.any()) and sign[j] * beyond[0] > max_continuation * value[j]
 
     # the mean intensity across the edge (up to a constant), and the wall's: its median over the
@@ -324,12 +452,12 @@ def _wall_line(band: EdgeBand, offset: float, tilt: float, gap: float, share: fl
         picked = np.flatnonzero(rows)
         return float(np.median(band.sampled(band.level, offsets - tilt, offsets + tilt, picked).mean(axis=0)))
 
-    contrast, _ = band.profile(np.array(offset - tilt), np.array(offset + tilt))
+    contrast = band.contrast(np.array(offset - tilt), np.array(offset + tilt))
     sign = float(np.sign(contrast))
     near = offset + np.arange(-1.0, 1.0 + 1e-9, band.across)
     ends = (band.t < -gap, band.t > band.length + gap)
     for rows in ends:                   # the cheaper test first: most outlines' steps stop
-        if not rows.any() or float(np.max(sign * band.profile(near - tilt, near + tilt, rows)[0])) <= \
+        if not rows.any() or float(np.max(sign * band.contrast(near - tilt, near + tilt, rows))) <= \
                 share * abs(float(contrast)):
             return False
     inside, outside = level(offset - strip, band.inner), level(offset + strip, band.inner)
@@ -341,37 +469,41 @@ def _wall_line(band: EdgeBand, offset: float, tilt: float, gap: float, share: fl
     return True
 
 
-def refit(image: np.ndarray, band: EdgeBand, found: Step, trim: float) -> Step:
+def refit(image: np.ndarray, band: EdgeBand, found: Step, trim: float, unlike: np.ndarray | None = None) -> Step:
     """``found`` (a step of ``band``) fitted again on a band of FINEST_ACROSS samples round it
     (``trim`` as ``band``'s) where ``band``'s are coarser: on coarse samples, whose derivative is
-    linear between them, lines tilted by up to a sample at either end score alike."""
+    linear between them, lines tilted by up to a sample at either end score alike; ``unlike`` as
+    ``band`` was sampled (see :func:`edge_band`)."""
     if band.across <= FINEST_ACROSS:
         return found
     o1, o2 = found.offsets
     start = band.origin + o1 * band.normal
     end = band.origin + band.length * band.along_dir + o2 * band.normal
-    fine = edge_band(image, start, end, band.normal, 2 * band.across, trim=trim, along=band.step)
+    fine = edge_band(image, start, end, band.normal, 2 * band.across, trim=trim, along=band.step, unlike=unlike)
     if fine is None:
         return found
     return _step(fine, *_tilted(fine, 0.0, 0.0, float(np.sign(found.contrast)), band.across, FINEST_ACROSS))
 
 
 def strongest_line(band: EdgeBand, reach: float, min_significance: float, min_contrast: float,
-                   cells: int = 16) -> Step | None:
+                   cells: int = 16, polarity: float = 0.0) -> Step | None:
     """The line of strongest contrast (either polarity) whose ends lie within ``reach`` pixels of
     the band edge's ends, searched on a grid of at most (2 ``cells`` + 1)^2 end offsets and refined
     on finer grids; None unless it has ``min_significance`` standard errors and ``min_contrast``
     times the spread of the grid's contrasts (their median absolute deviation, as a standard
     deviation): over a textured wall, whose texture is correlated along a line, the best of
     thousands of lines has several standard errors by chance, but stands no further out of the
-    other lines' contrasts than chance allows."""
+    other lines' contrasts than chance allows. ``polarity`` +1 or -1: only lines whose contrast has
+    that sign (0: either)."""
     step = max(2 * band.across, reach / cells)
     grid = np.arange(-reach, reach + 1e-9, step)
     a, b = np.meshgrid(grid, grid, indexing="ij")
-    contrast, significance = band.profile(a, b, _thinned(band.inner))
-    i, j = np.unravel_index(int(np.argmax(np.abs(contrast))), contrast.shape)
+    thinned = _thinned(band.inner)
+    contrast = band.contrast(a, b, thinned)
+    i, j = np.unravel_index(int(np.argmax(polarity * contrast if polarity else np.abs(contrast))), contrast.shape)
     spread = 1.4826 * float(np.median(np.abs(contrast - np.median(contrast))))
-    if abs(significance[i, j]) < min_significance or abs(contrast[i, j]) < min_contrast * spread:
+    if polarity * contrast[i, j] < 0 or abs(contrast[i, j]) < min_contrast * spread or \
+            abs(float(band.profile(a[i, j], b[i, j], thinned)[1])) < min_significance:
         return None
     polarity = float(np.sign(contrast[i, j]))
     o1, o2 = float(a[i, j]), float(b[i, j])
@@ -387,7 +519,7 @@ def pivoted_line(band: EdgeBand, low: float, high: float, min_significance: floa
     the edge's end lies between ``low`` and ``high`` pixels: a grid of the band's sample spacing,
     then a parabola; None unless it has ``min_significance`` standard errors."""
     grid = np.arange(low, high + 1e-9, band.across)
-    contrast, _ = band.profile(np.zeros_like(grid), grid)
+    contrast = band.contrast(np.zeros_like(grid), grid)
     k = int(np.argmax(np.abs(contrast)))
     o2 = float(grid[k])
     if 0 < k < len(grid) - 1:

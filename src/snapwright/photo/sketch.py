@@ -55,12 +55,37 @@ A short-range snap (a suggestion's finish) leaves pass (2) out. (3) An edge stil
 takes the strongest straight step in its distance band when it stands out of the band's noise
 (SEARCH_*); an edge over a flat wall stays unmatched. Where the grey shows no step, the searches of
 (2) and (3) (there only between two snapped neighbours) look at a colour photo's colour without its
-grey (blue glass against red brick of one grey). Measured (tests/test_photo_sketch_synthetic.py,
-10 px sketches within 2 px, segments only -> with the photo): gable seed 1 139 -> 265 of 280 (50 %
--> 95 %), gable seed 2 120 -> 189 of 190
-(63 % -> 99 %), hip seed 1 163 -> 256 of 260 (63 % -> 98 %; 249 before the wall lines: they put
+grey (blue glass against red brick of one grey), and (3) then at how unlike the wall the photo is
+(below), for a step where that falls outward.
+
+The wall outside, beyond the thesis: an outline separates the opening from the wall, so just
+outside it the photo is the wall's (the median colour of the ring one to two tolerances outside
+the sketch, :func:`snapwright.photo.refine.wall_round`). A line whose outside strip is more than
+WALL_OUTSIDE_SHARE as unlike the wall as its inside strip, while its inside is unlike the wall
+(more than WALL_UNLIKE times the wall's own spread, its texture), is inside the outline: a
+transom or a mullion (glass on both sides), a glass pane's edge inside a wide frame (the frame
+outside it). After passes (1) and (2), and for a line pass (3) found, such a line moves out to
+the nearest step within WALL_REACH tolerances that has the wall outside it (the unlikeness
+falling outward), or, with none parallel to it, turns onto the strongest such step tilted within
+that stretch (a line put through one wrong end: a side's step that stopped early), then moves on
+over the nested steps beyond it as in (1); a short-range snap leaves this out as it does pass (2).
+An invisible edge's line (a top reveal as bright as the wall) has the wall on both sides and
+stays. Pass (3) takes no line with the wall inside it and something else outside (the roof above
+the eaves: the boundary of something beyond the sketch). Measured (the loop of
+tests/test_photo_sketch_synthetic.py over the three networks, 10 px sketches within 2 px): 710 ->
+728 of 730; the moves after passes (1) and (2) alone 721, with the unlikeness searched in pass (3)
+724, the move after pass (3) 725, the unlikeness also where the grey's step was the eaves' (a wall
+line) 727, the tilted lines 728. On sketch seeds the rule was not first made on: 10-19 703 -> 726,
+20-29 696 -> 723 (WALL_REACH 1.5 instead of 1, the search's significance instead of the step's
+and the wall-inside test were chosen on these), 30-39, looked at only at the end, 708 -> 726;
+sketches 5 px off (seeds 0-9) 709 -> 730. Every sketch that fails on them failed before too.
+
+Measured (tests/test_photo_sketch_synthetic.py,
+10 px sketches within 2 px, segments only -> with the photo): gable seed 1 139 -> 279 of 280 (50 %
+-> 99.6 %), gable seed 2 120 -> 190 of 190
+(63 % -> 100 %), hip seed 1 163 -> 259 of 260 (63 % -> 99.6 %; 249 before the wall lines: they put
 a brick course 4 px above a frame and the eaves 15 px above a window, both taken by the segments,
-back, 702 -> 710 of 730 over the three); before the pivot, the second pass
+back, 702 -> 710 of 730 over the three, then 728 with the wall outside); before the pivot, the second pass
 (1), the opposite edge's direction, the colour and REFINE_SHARE 0.1 (0.15 missed a shaded reveal
 whose outer step is 0.14 of the frame's): 255, 176, 237 (what each added and what is left:
 tests/test_photo_sketch_synthetic.py).
@@ -76,7 +101,8 @@ Pixels throughout, in the convention of the segments (normally the network's: to
 centre at 0.5, 0.5). Speed: segments are filtered with vectorised tests, first against the
 sketch's bounding box grown by the distance tolerance, then per edge; a sketch against the ~15 000
 segments of a 12-megapixel photo takes about a millisecond, with the photo 5-20 ms
-(BENCHMARKS.md, "Photo sketching" and "Edge snapping on synthetic photos").
+(BENCHMARKS.md, "Photo sketching" and "Edge snapping on synthetic photos"); a line moved out to
+the wall's side adds a few milliseconds (a 1000 px window with a transom at 12 MP: 19 ms).
 """
 
 from __future__ import annotations
@@ -86,8 +112,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from snapwright.errors import SnapwrightError
-from snapwright.photo.refine import (FINEST_ACROSS, Step, edge_band, outermost_step, pivoted_line, refit,
-                                    step_end, strongest_line, wall_line, wall_step)
+from snapwright.photo.refine import (FINEST_ACROSS, Step, Wall, edge_band, outermost_step, pivoted_line, refit,
+                                    step_end, strip_unlikeness, strip_width, strongest_line, wall_line, wall_outside,
+                                    wall_round, wall_step)
 
 #: default distance tolerance as a fraction of the image diagonal
 DISTANCE_FRACTION = 0.015
@@ -162,6 +189,16 @@ OPPOSITE_TURN = 20.0
 SEARCH_SIGNIFICANCE = 8.0
 SEARCH_CONTRAST = 8.0
 SEARCH_TRIM = 0.2
+#: the wall outside (see the module docstring): a line is inside the outline when the strip outside
+#: it is more than WALL_OUTSIDE_SHARE as unlike the wall as the strip inside, and the inside more
+#: than WALL_UNLIKE times the wall's spread (2, not 3: a synthetic window's dark glass is 53 grey
+#: levels from its dark brick, whose spread is 18; an invisible top edge's inside is the wall's);
+#: such a line moves out at most WALL_REACH tolerances (a mullion 11-12 px inside a window whose
+#: sketch is 10 px off at 12 px tolerance), to a step of SEARCH_SIGNIFICANCE standard errors (a
+#: step slightly tilted from the bar's line has a larger spread along it)
+WALL_OUTSIDE_SHARE = 0.5
+WALL_UNLIKE = 2.0
+WALL_REACH = 1.5
 #: samples across an edge: the tolerance / ACROSS_SAMPLES apart and at least FINEST_ACROSS (the
 #: derivative's scale grows with them: finer ones put Sceaux's edges on its stone's fine joints);
 #: a line found on them is fitted again on FINEST_ACROSS samples
@@ -393,7 +430,8 @@ def _refine_on_image(image: np.ndarray, corners: np.ndarray, lines: np.ndarray, 
     across = max(FINEST_ACROSS, tolerance / ACROSS_SAMPLES)
     outwards = [outward * _left_normal(corners[i], corners[(i + 1) % count]) for i in range(count)]
     matched = snapped.copy()
-    _outermost_steps(image, corners, lines, snapped, matched, outwards, tolerance, nest, sin_corner, across)
+    wall = wall_round(image, corners, outwards, tolerance, 2 * tolerance)
+    _outermost_steps(image, corners, lines, snapped, matched, outwards, tolerance, nest, sin_corner, across, wall)
     dropped = matched & ~snapped
     support[dropped] = 0.0
     if nest > 0:        # a short-range snap (a suggestion's finish) keeps its edges near where they are
@@ -402,35 +440,94 @@ def _refine_on_image(image: np.ndarray, corners: np.ndarray, lines: np.ndarray, 
         # an edge placed where its neighbours' steps end (which can be the frame's corners) moves
         # out over the nested steps beyond it as well
         moved = np.any(lines != before, axis=1)
-        _outermost_steps(image, corners, lines, snapped, moved, outwards, tolerance, nest, sin_corner, across)
-    _search_unmatched(image, corners, lines, snapped, support, outwards, tolerance, sin_corner, across)
+        _outermost_steps(image, corners, lines, snapped, moved, outwards, tolerance, nest, sin_corner, across, wall)
+    _search_unmatched(image, corners, lines, snapped, support, outwards, tolerance, sin_corner, across, wall,
+                      nest > 0)
     return dropped
 
 
 def _outermost_steps(image: np.ndarray, corners: np.ndarray, lines: np.ndarray, snapped: np.ndarray,
                      which: np.ndarray, outwards: list[np.ndarray], tolerance: float, nest: float, sin_corner: float,
-                     across: float) -> None:
+                     across: float, wall: Wall) -> None:
     """Pass (1): the line of each edge ``which`` picks onto the outermost nested step beyond it, in
-    place; an edge whose line stays on a wall's line is no longer ``snapped``."""
+    place; an edge whose line stays on a wall's line is no longer ``snapped``. A line without the
+    wall outside it then moves out to one with (not in a short-range snap, ``nest`` 0), and on over
+    the nested steps beyond that (a reveal's faint outer edge)."""
     for i in np.flatnonzero(which):
-        ends = _crossed_ends(corners, lines, i, lines[i], tolerance, sin_corner)
-        outer = min(nest, tolerance) if nest > 0 else tolerance
-        band = edge_band(image, ends[0], ends[1], outwards[i], outer + STRIPE_WIDTH * tolerance, trim=REFINE_TRIM,
-                         beyond=(END_GAP + END_STRETCH) * tolerance, across=across)
-        if band is None:
-            continue
-        found = outermost_step(band, min(REFINE_INNER, outer), outer, REFINE_SHARE, STEP_SIGNIFICANCE, NESTED_STEP,
-                               WALL_SHARE, END_GAP * tolerance, END_CONTINUATION, STRIPE_WIDTH * tolerance,
-                               STRIPE_SHARE)
-        if found is None:
-            continue
-        lines[i] = _along(refit(image, band, found, REFINE_TRIM).line, lines[i][2:])
-        # a step still on the wall (the eaves beyond the nested steps' reach, taken by the
-        # segments) is no outline: the edge is left to the passes for edges without a line
-        if wall_step(band, found, END_GAP * tolerance, END_CONTINUATION):
-            edge = corners[(i + 1) % len(corners)] - corners[i]
-            lines[i] = np.r_[corners[i], edge / np.hypot(*edge)]
-            snapped[i] = False
+        if _onto_outermost_step(image, corners, lines, snapped, i, outwards[i], tolerance, nest, sin_corner,
+                                across) and nest > 0 and \
+                _onto_wall_side(image, corners, lines, i, outwards[i], wall, tolerance, sin_corner, across):
+            _onto_outermost_step(image, corners, lines, snapped, i, outwards[i], tolerance, nest, sin_corner, across)
+
+
+def _onto_outermost_step(image: np.ndarray, corners: np.ndarray, lines: np.ndarray, snapped: np.ndarray, i: int,
+                         outward: np.ndarray, tolerance: float, nest: float, sin_corner: float, across: float) -> bool:
+    """Edge ``i``'s line, in place, onto the outermost nested step beyond it; False when the step is
+    a wall's line, the edge then no longer ``snapped``."""
+    ends = _crossed_ends(corners, lines, i, lines[i], tolerance, sin_corner)
+    outer = min(nest, tolerance) if nest > 0 else tolerance
+    band = edge_band(image, ends[0], ends[1], outward, outer + STRIPE_WIDTH * tolerance, trim=REFINE_TRIM,
+                     beyond=(END_GAP + END_STRETCH) * tolerance, across=across)
+    if band is None:
+        return True
+    found = outermost_step(band, min(REFINE_INNER, outer), outer, REFINE_SHARE, STEP_SIGNIFICANCE, NESTED_STEP,
+                           WALL_SHARE, END_GAP * tolerance, END_CONTINUATION, STRIPE_WIDTH * tolerance,
+                           STRIPE_SHARE)
+    if found is None:
+        return True
+    lines[i] = _along(refit(image, band, found, REFINE_TRIM).line, lines[i][2:])
+    # a step still on the wall (the eaves beyond the nested steps' reach, taken by the segments)
+    # is no outline: the edge is left to the passes for edges without a line
+    if wall_step(band, found, END_GAP * tolerance, END_CONTINUATION):
+        edge = corners[(i + 1) % len(corners)] - corners[i]
+        lines[i] = np.r_[corners[i], edge / np.hypot(*edge)]
+        snapped[i] = False
+        return False
+    return True
+
+
+def _onto_wall_side(image: np.ndarray, corners: np.ndarray, lines: np.ndarray, i: int, outward: np.ndarray,
+                    wall: Wall, tolerance: float, sin_corner: float, across: float) -> bool:
+    """Edge ``i``'s line, in place, onto the nearest step within WALL_REACH tolerances outside it
+    that has the ``wall`` outside it, when the line itself has not (a transom, a mullion, a pane inside a wide
+    frame): the test on a narrow band first, as most lines pass it. Whether the line moved."""
+    ends = _crossed_ends(corners, lines, i, lines[i], tolerance, sin_corner)
+    sides = _sides_unlike_the_wall(image, ends, outward, wall, across)
+    if sides is None or sides[1] <= WALL_OUTSIDE_SHARE * sides[0] or sides[0] <= WALL_UNLIKE * wall.spread:
+        return False
+    # a band from the line to WALL_REACH tolerances outside it, centred between
+    half = 0.5 * WALL_REACH * tolerance
+    normal = _left_normal(ends[0], ends[1])
+    normal = normal if normal @ outward >= 0 else -normal
+    band = edge_band(image, ends[0] + half * normal, ends[1] + half * normal, outward,
+                     half + strip_width(across) + across, trim=REFINE_TRIM, across=across, unlike=wall.colour)
+    found = wall_outside(band, -half + across, half, WALL_OUTSIDE_SHARE, SEARCH_SIGNIFICANCE)
+    if found is None:
+        return False
+    lines[i] = _along(refit(image, band, found, REFINE_TRIM, unlike=wall.colour).line, lines[i][2:])
+    return True
+
+
+def _sides_unlike_the_wall(image: np.ndarray, ends: list[np.ndarray], outward: np.ndarray, wall: Wall,
+                           across: float) -> tuple[float, float] | None:
+    """How unlike the ``wall`` the photo is in the strips inside and outside the line through
+    ``ends`` (see :func:`snapwright.photo.refine.strip_unlikeness`); None for too short a line."""
+    narrow = edge_band(image, ends[0], ends[1], outward, strip_width(across) + across, trim=REFINE_TRIM,
+                       across=across, unlike=wall.colour)
+    if narrow is None:
+        return None
+    inside, outside = strip_unlikeness(narrow, np.zeros(1))
+    return float(inside[0]), float(outside[0])
+
+
+def _wall_inside(image: np.ndarray, ends: list[np.ndarray], outward: np.ndarray, wall: Wall,
+                 across: float) -> bool:
+    """Whether the line through ``ends`` has the wall inside it and something else outside (the
+    roof above the eaves, a neighbouring surface): the boundary of something outside the sketch,
+    not its outline."""
+    sides = _sides_unlike_the_wall(image, ends, outward, wall, across)
+    return sides is not None and sides[0] <= WALL_UNLIKE * wall.spread and \
+        sides[0] <= WALL_OUTSIDE_SHARE * sides[1]
 
 
 def _crossed_ends(corners: np.ndarray, lines: np.ndarray, i: int, line: np.ndarray, tolerance: float,
@@ -527,32 +624,42 @@ def _pivoted(image: np.ndarray, ends: list[np.ndarray], reference: np.ndarray, o
 
 def _search_unmatched(image: np.ndarray, corners: np.ndarray, lines: np.ndarray, snapped: np.ndarray,
                       support: np.ndarray, outwards: list[np.ndarray], tolerance: float, sin_corner: float,
-                      across: float) -> None:
+                      across: float, wall: Wall, move_out: bool) -> None:
     """Pass (3): an edge still without a line onto the strongest significant straight step of its
-    distance band, in place; over a flat wall it stays as sketched."""
+    distance band, in place; over a flat wall it stays as sketched. With ``move_out``, a line
+    without the wall outside it then moves out to one with."""
     count = len(corners)
+    colour = image.ndim == 3 and image.shape[2] >= 3
     for i in np.flatnonzero(~snapped):
         a, b = corners[i], corners[(i + 1) % count]
         between = bool(snapped[(i - 1) % count] and snapped[(i + 1) % count])
-        # the colour only between two snapped neighbours (an outline's edge, not a sketch over
-        # a wall, whose three or four unmatched edges would each cost a second search)
-        found = _grey_then_chroma(
-            image, lambda chroma: edge_band(image, a, b, outwards[i], tolerance, trim=SEARCH_TRIM, across=across,
-                                            chroma=chroma),
-            lambda band: strongest_line(band, tolerance, SEARCH_SIGNIFICANCE, SEARCH_CONTRAST),
-            colour=between)
-        # between two snapped neighbours, whose lines give its ends, a step that goes on past
-        # them with the wall inside it there is a wall's line (the eaves above a window under
-        # them): the edge stays as sketched rather than 15 px off
-        if found is not None and between and \
-                wall_line(image, *_crossed_ends(corners, lines, i, _along(found.line, b - a), tolerance, sin_corner),
-                          outwards[i], END_GAP * tolerance, END_STRETCH * tolerance, END_CONTINUATION, REFINE_TRIM,
-                          across):
-            found = None
-        if found is not None:
+        # the colour without its grey only between two snapped neighbours, the unlikeness to the
+        # wall only beside one (an outline's edge, not a sketch over a wall, whose three or four
+        # unmatched edges would each cost further searches)
+        beside = bool(snapped[(i - 1) % count] or snapped[(i + 1) % count])
+        kinds = ("grey", "chroma", "unlike") if colour and between else ("grey", "unlike") if beside else ("grey",)
+        for kind in kinds:
+            band = edge_band(image, a, b, outwards[i], tolerance, trim=SEARCH_TRIM, across=across,
+                             chroma=kind == "chroma", unlike=wall.colour if kind == "unlike" else None)
+            found = None if band is None else strongest_line(band, tolerance, SEARCH_SIGNIFICANCE, SEARCH_CONTRAST,
+                                                             polarity=-1.0 if kind == "unlike" else 0.0)
+            if found is None:
+                continue
+            ends = _crossed_ends(corners, lines, i, _along(found.line, b - a), tolerance, sin_corner)
+            # between two snapped neighbours, whose lines give its ends, a step that goes on past
+            # them with the wall inside it there is a wall's line (the eaves above a window under
+            # them): the edge stays as sketched rather than 15 px off; nor is a line with the wall
+            # inside it and something else outside (the roof above the eaves) the outline
+            if between and wall_line(image, *ends, outwards[i], END_GAP * tolerance, END_STRETCH * tolerance,
+                                     END_CONTINUATION, REFINE_TRIM, across) or \
+                    _wall_inside(image, ends, outwards[i], wall, across):
+                continue
             lines[i] = _along(found.line, b - a)
             snapped[i] = True
             support[i] = 1.0 - 2 * SEARCH_TRIM
+            if move_out:
+                _onto_wall_side(image, corners, lines, i, outwards[i], wall, tolerance, sin_corner, across)
+            break
 
 
 def _grey_then_chroma(image: np.ndarray, band_of, find, colour: bool = True) -> Step | None:
