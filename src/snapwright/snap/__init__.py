@@ -22,6 +22,7 @@ from snapwright.snap.lod1 import lod1_block
 from snapwright.snap.merge import merge_coplanar
 from snapwright.snap.optimize import Weights
 from snapwright.snap.roofprisms import close_airborne, looks_airborne
+from snapwright.snap.search import edge_edge_matches
 from snapwright.snap.snapping import SnapSettings, SnapState, snap
 from snapwright.snap.soup import Soup
 
@@ -58,8 +59,10 @@ def snap_polygons(polygons: list[PlanarPolygon], settings: SnapSettings, *, open
         soup, state = _snap_again(merged_polygons, settings, state)
     unmatched = unmatched_holes(soup, state.matches)
     if unmatched:
-        # a hole whose rim touches nothing is a gap in the scan (an occluded patch), not an
-        # opening: an opening has reveals or a recessed pane that its rim snaps to
+        # a hole whose rim meets no other polygon along an edge is a gap in the scan (an occluded
+        # patch), not an opening: an opening has reveals or a recessed pane, a solid standing on
+        # the face has walls, that its rim edges snap to (a corner of the rim that comes near
+        # another polygon by chance does not make it one)
         polygons_now = soup.to_polygons()
         for polygon, hole in sorted(unmatched, reverse=True):
             del polygons_now[polygon].holes[hole]
@@ -97,7 +100,8 @@ def snap_polygons(polygons: list[PlanarPolygon], settings: SnapSettings, *, open
     report.update({"merged_coplanar": merged, "ground_added": closed.ground_added,
                    "walls_extruded": closed.walls_added, "stray_dropped": int(len(stray)),
                    "holes_filled": len(unmatched), "caps_added": closed.caps_added,
-                   "seated_on_faces": closed.seated, "corners_filled": closed.corners_filled, "ground_z": closed.ground_z,
+                   "seated_on_faces": closed.seated, "corners_filled": closed.corners_filled,
+                   "spikes_cut": closed.spikes_cut, "closures_joined": closed.joined, "ground_z": closed.ground_z,
                    "faces": len(closed.mesh.faces), "boundary_edges": boundary,
                    "nonmanifold_edges": nonmanifold, "watertight": boundary == 0 and nonmanifold == 0,
                    "closure": closure, "lod1": closure == "lod1"})
@@ -127,13 +131,10 @@ def stray_polygons(soup: Soup, matches) -> np.ndarray:
 
 
 def unmatched_holes(soup: Soup, matches) -> list[tuple[int, int]]:
-    """(polygon, hole number) of every hole none of whose vertices or edges has a match."""
+    """(polygon, hole number) of every hole none of whose edges has an edge-edge match (edges are
+    named by their start vertex)."""
     touched = np.zeros(soup.vertex_count, dtype=bool)
-    touched[matches.vv.ravel()] = True
-    touched[matches.ve[:, 0]] = True
-    touched[matches.ve[:, 1]] = True
-    touched[soup.succ[matches.ve[:, 1]]] = True
-    touched[matches.vf[:, 0]] = True
+    touched[edge_edge_matches(soup, matches.vv, matches.ve).ravel()] = True
     found = []
     for polygon in range(soup.polygon_count):
         for number, ring in enumerate(soup.rings_of(polygon)[1:]):

@@ -3,7 +3,9 @@
 Matched vertices become one vertex; a vertex matched to another polygon's edge is inserted into
 that edge, so the mesh is conforming (no T-junctions) and watertight by its indices, not only by
 its geometry. The unscanned bottom is closed by a ground face on the lowest boundary loop.
-Polygons with holes are written as convex pieces over their own vertices.
+Polygons with holes are written as convex pieces over their own vertices. Across an occlusion
+the neighbours decide: a corner folded out past a neighbour's plane is cut back to the crease,
+what stays open is capped, and caps and walls in a bordering polygon's plane become part of it.
 """
 
 from __future__ import annotations
@@ -33,6 +35,8 @@ class ClosedModel:
     caps_added: int = 0       # flat open loops closed by a face of their own
     seated: int = 0           # solids standing on a face (a chimney): the face opened under them
     corners_filled: int = 0   # corners phase 1 cut off a polygon, given back from an open loop
+    spikes_cut: int = 0       # polygon corners folded out past a neighbour's plane, cut back to it
+    joined: int = 0           # added walls and caps in a bordering polygon's plane, made part of it
 
 
 def weld_soup(soup: Soup, matches: Matches) -> tuple[np.ndarray, list[list[list[int]]]]:
@@ -116,8 +120,10 @@ def close_mesh(soup: Soup, matches: Matches, open_ground: bool = False, ground_z
         else:
             height = float(vertices[:, 2].min())
     closed, walls, grounds = close_down(mesh, loops, float(height), ground_band)
+    closed, spikes = cut_folded_spikes(closed, ground_band / 10)
     closed, caps, seated, corners = cap_planar_loops(closed, ground_band / 10)
-    return ClosedModel(closed, grounds > 0, float(height), walls, caps, seated, corners)
+    closed, joined = join_coplanar_closures(closed, JOIN_TOLERANCE * ground_band)
+    return ClosedModel(closed, grounds > 0, float(height), walls, caps, seated, corners, spikes, joined)
 
 
 def _outline_of_one_face(mesh: PolygonMesh, loop: np.ndarray) -> bool:
@@ -188,6 +194,110 @@ def cap_planar_loops(mesh: PolygonMesh, flatness: float) -> tuple[PolygonMesh, i
     return PolygonMesh(mesh.vertices, faces, groups, objects), caps, seated, corners
 
 
+def cut_folded_spikes(mesh: PolygonMesh, flatness: float) -> tuple[PolygonMesh, int]:
+    """``mesh`` with the folded spikes along its open loops cut off (see :func:`_cut_spikes`), and
+    how many were cut. A loop may close by that alone, or become flat enough for a cap."""
+    faces = list(mesh.faces)
+    cut = 0
+    for loop in boundary_loops(mesh):
+        if len(loop) >= 3 and len(set(loop.tolist())) == len(loop):
+            cut += _cut_spikes(mesh.vertices, faces, loop, flatness)
+    return PolygonMesh(mesh.vertices, faces, list(mesh.groups), list(mesh.objects)), cut
+
+
+def _cut_spikes(vertices: np.ndarray, faces: list[np.ndarray], loop: np.ndarray, flatness: float) -> int:
+    """How many spikes of the open ``loop`` were cut (``faces`` changed in place).
+
+    A spike is a loop vertex s between two consecutive edges a -> s -> b of one face F that no
+    other face uses, where the triangle (a, s, b) is an ear of F, and a and b lie on the plane of
+    another face Q along the loop while s lies outside it: F's outline crossed the crease with Q
+    (straightened corners of a notch that an occlusion cut there meet beyond it). Without s, F
+    ends on the crease a -> b, where Q's plane says it does (thesis 5.5: polygons meet on their
+    planes' intersection lines).
+    """
+    cut = 0
+    changed = True
+    while changed and len(loop) >= 3:
+        changed = False
+        edge_face = _edge_faces(faces)
+        uses = np.bincount(np.concatenate(faces), minlength=len(vertices))
+        owners = {edge_face.get((int(a), int(b))) for a, b in zip(loop, np.roll(loop, -1))} - {None}
+        for k in range(len(loop)):
+            a, s, b = int(loop[k - 1]), int(loop[k]), int(loop[(k + 1) % len(loop)])
+            owner = edge_face.get((a, s))
+            if owner is None or owner != edge_face.get((s, b)) or uses[s] != 1:
+                continue
+            if not any(_beyond_plane(vertices, faces[q], a, s, b, flatness) for q in owners - {owner}):
+                continue
+            face = faces[owner]
+            rest = face[face != s]
+            if _is_ear(vertices, face, rest, [a, s, b]):
+                faces[owner] = rest
+                loop = np.delete(loop, k)
+                cut += 1
+                changed = True
+                break
+    return cut
+
+
+def _beyond_plane(vertices: np.ndarray, face: np.ndarray, a: int, s: int, b: int, flatness: float) -> bool:
+    """Do a and b lie on the plane of ``face`` (within ``flatness``) and s outside it, beyond that?"""
+    ring = vertices[face]
+    normal = newell_normal(ring)       # outward by the face's winding
+    height = (vertices[[a, s, b]] - ring.mean(axis=0)) @ normal
+    return abs(height[0]) <= flatness and abs(height[2]) <= flatness and height[1] > flatness
+
+
+def _is_ear(vertices: np.ndarray, face: np.ndarray, rest: np.ndarray, triangle: list[int]) -> bool:
+    """Is the face without one corner still a valid face, smaller by exactly that corner's triangle?"""
+    if len(rest) < 3:
+        return False
+    frame = np.column_stack(plane_frame(newell_normal(vertices[face])))
+    whole, without = shapely.Polygon(vertices[face] @ frame), shapely.Polygon(vertices[rest] @ frame)
+    corner = shapely.Polygon(vertices[triangle] @ frame).area
+    return (whole.is_valid and without.is_valid and corner > 0
+            and abs(whole.area - without.area - corner) <= 1e-6 * whole.area)
+
+
+def join_coplanar_closures(mesh: PolygonMesh, tolerance: float) -> tuple[PolygonMesh, int]:
+    """Walls and caps the closing added that lie in the plane of a polygon they border (within
+    ``tolerance``, facing its way) made part of that polygon; the mesh and how many were joined.
+
+    They fill what an occlusion took from that polygon (a notch at a crease): one surface of the
+    building, so one polygon, as the coplanar faces of the truth are. Nothing moves: a face off
+    the plane by more (a wall hung straight down below a wall that leans by a milliradian) stays
+    a face of its own, since moving the vertices it shares would bend the faces around them.
+    """
+    objects, groups = list(mesh.objects), list(mesh.groups)
+    edge_face = _edge_faces(mesh.faces)
+    joined = 0
+    changed = True
+    while changed:
+        changed = False
+        for index, face in enumerate(mesh.faces):
+            if objects[index].startswith("polygon_") or groups[index] == "ground":
+                continue
+            normal = newell_normal(mesh.vertices[face])
+            for a, b in zip(face.tolist(), np.roll(face, -1).tolist()):
+                other = edge_face.get((b, a))
+                if other is None or not objects[other].startswith("polygon_"):
+                    continue
+                ring = mesh.vertices[mesh.faces[other]]
+                own = newell_normal(ring)
+                if own @ normal > 0 and np.abs((mesh.vertices[face] - ring.mean(axis=0)) @ own).max() <= tolerance:
+                    objects[index], groups[index] = objects[other], groups[other]
+                    joined += 1
+                    changed = True
+                    break
+    return PolygonMesh(mesh.vertices, list(mesh.faces), groups, objects), joined
+
+
+def _edge_faces(faces: list[np.ndarray]) -> dict[tuple[int, int], int]:
+    """The face that uses each directed edge (a, b)."""
+    return {(a, b): index for index, face in enumerate(faces)
+            for a, b in zip(face.tolist(), np.roll(face, -1).tolist())}
+
+
 def _flatness(ring: np.ndarray) -> float:
     """The largest distance of the points from their least-squares plane."""
     centred = ring - ring.mean(axis=0)
@@ -201,10 +311,7 @@ def _cut_corner(vertices: np.ndarray, faces: list[np.ndarray], objects: list[str
     corner phase 1 cut off that face's polygon. None when no vertex does."""
     if len(loop) < 4:
         return None
-    edge_face = {}
-    for index, face in enumerate(faces):
-        for a, b in zip(face.tolist(), np.roll(face, -1).tolist()):
-            edge_face[(a, b)] = index
+    edge_face = _edge_faces(faces)
     rest = [_flatness(vertices[np.delete(loop, k)]) for k in range(len(loop))]
     for k in np.argsort(rest):
         if rest[k] > flatness:
@@ -263,6 +370,9 @@ def _open_face_under(vertices: np.ndarray, faces: list[np.ndarray], objects: lis
     return None
 
 
+# A closing face lies in a polygon's plane where its vertices do within this share of r_max: as
+# welding leaves matched vertices after the closing pass (thesis 5.5.2), far below any noise.
+JOIN_TOLERANCE = 1e-5
 # Loops smaller than this share of the building's outline area (seen from above) are cracks
 # left between polygons, not the building's open outline: they are left as they are.
 OUTLINE_SHARE = 0.05
