@@ -62,14 +62,15 @@ def test_project_create_info_export(tmp_path):
     cloud, project = tmp_path / "scan.ply", tmp_path / "house.snapwright"
     assert snapwright("synth", "gable", "-o", str(cloud), "--density", "60", "--scanners", "all",
                       "--no-details").returncode == 0
+    faces = 7   # the gable's: four walls, two roofs and the ground
     made = snapwright("project", "create", str(cloud), "-o", str(project))
     assert made.returncode == 0, made.stderr
-    assert "8 polygons" in made.stdout and "closed" in made.stdout
+    assert f"{faces} polygons" in made.stdout and "closed" in made.stdout
     info = json.loads(snapwright("project", "info", str(project), "--json").stdout)
-    assert info["polygons"] == 8 and info["closed"] and info["points"] > 10000 and info["undo"] == 0
+    assert info["polygons"] == faces and info["closed"] and info["points"] > 10000 and info["undo"] == 0
     exported = snapwright("export", str(project), "-o", str(tmp_path / "house.obj"))
     assert exported.returncode == 0, exported.stderr
-    assert "8 polygons (ground, roof, wall), closed" in exported.stdout
+    assert f"{faces} polygons (ground, roof, wall), closed" in exported.stdout
     text = snapwright("info", str(tmp_path / "house.obj")).stdout
     assert "watertight    yes" in text
     city = snapwright("export", str(project), "-o", str(tmp_path / "house.json"), "--crs", "EPSG:7415",
@@ -81,11 +82,11 @@ def test_project_create_info_export(tmp_path):
     for suffix in (".glb", ".ifc", ".dxf", ".ply"):
         assert snapwright("export", str(project), "-o", str(tmp_path / f"house{suffix}")).returncode == 0
     pattern = snapwright("unfold", str(project), "-o", str(tmp_path / "pattern.svg"))
-    assert pattern.returncode == 0 and "1 pieces for 8 polygons" in pattern.stdout, pattern.stdout + pattern.stderr
+    assert pattern.returncode == 0 and f"1 pieces for {faces} polygons" in pattern.stdout, pattern.stdout + pattern.stderr
     assert "stroke-dasharray" in (tmp_path / "pattern.svg").read_text()
     # the exported model imports as a project of its own, polygon for polygon
     imported = snapwright("project", "create", str(tmp_path / "house.obj"), "-o", str(tmp_path / "again.snapwright"))
-    assert imported.returncode == 0 and "8 polygons imported" in imported.stdout and "closed" in imported.stdout
+    assert imported.returncode == 0 and f"{faces} polygons imported" in imported.stdout and "closed" in imported.stdout
 
 
 @pytest.mark.parametrize("args, message", [
