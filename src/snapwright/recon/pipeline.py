@@ -26,7 +26,9 @@ from snapwright.io.mesh import PolygonMesh
 from snapwright.model import PlanarPolygon, Plane, soup_to_mesh
 from snapwright.recon.boundary import alpha_components
 from snapwright.recon.edges import refine_edges
+from snapwright.recon.neighbour_corners import NeighbourLines
 from snapwright.recon.normals import estimate_normals
+from snapwright.recon.planes import claimed_noise
 from snapwright.recon.ransac import RansacSettings, segment_planes
 from snapwright.recon.straighten import StraightenSettings, straighten_ring
 from snapwright.recon.protrusions import model_protrusions, plate_pieces, thin_plates
@@ -47,7 +49,7 @@ class ReconstructParams:
     epsilon: float | None = None            # RANSAC inlier distance; default 0.01 D
     normal_threshold: float = 0.9           # RANSAC: |cos| of normal deviation (about 25 degrees)
     cluster_epsilon: float | None = None    # RANSAC connectivity cell; default 5 s
-    min_points: int | None = None           # smallest segment; default max(12, 0.003 N)
+    min_points: int | None = None           # smallest segment; default max(12, 0.003 N) (recon.small_faces: fewer)
     alpha_factor: float = 3.0               # alpha = alpha_factor x in-plane mean spacing of the segment
     d_max: float | None = None              # straightening feature size; default max(0.03 D, 4 s)
     sigma_degrees: float = 20.0
@@ -72,7 +74,8 @@ class ReconstructParams:
         "epsilon": "RANSAC: largest point-to-plane distance of an inlier (default 0.01 x diagonal)",
         "normal_threshold": "RANSAC: smallest |cos| between point normal and plane normal",
         "cluster_epsilon": "RANSAC: cell size of the connectivity bitmap (default 5 x spacing)",
-        "min_points": "fewest points of a segment or polygon (default max(12, 0.3%% of the points))",
+        "min_points": "fewest points of a segment or polygon (default max(12, 0.3%% of the points)); "
+                      "smaller faces are kept where their points stand out of the noise and of chance",
         "alpha_factor": "alpha-shape radius as a multiple of the segment's in-plane point spacing",
         "d_max": "straightening: diameter of smooth regions, the smallest feature kept "
                  "(default max(0.03 x diagonal, 4 x spacing); per outline at most a third of its width, "
@@ -209,9 +212,13 @@ def _reconstruct(cloud: PointCloud, debug_dir, progress, **params) -> Reconstruc
     if pictures:
         from snapwright.recon import debug   # matplotlib only when pictures are asked for
     polygonize = PolygonizeSettings(straighten, int(resolved["min_points"]), settings.alpha_factor, spacing)
+    # edges along other segments from their planes (recon.neighbour_corners)
+    lines = NeighbourLines(labels, planes, tree, resolved["cluster_epsilon"], resolved["d_max"])
     for segment, (plane, index) in enumerate(zip(planes, members)):
         report("polygons", 0.4 + 0.2 * segment / max(len(planes), 1))
         made, flat, components, seconds_spent = segment_polygons(plane, points[index], segment, polygonize)
+        own = plane.to_2d(points[index])
+        made = [lines.refit(polygon, [shape for shape, _ in components], own) for polygon in made]
         boundary_seconds += seconds_spent
         polygons += made
         if pictures:
@@ -242,7 +249,12 @@ def _reconstruct(cloud: PointCloud, debug_dir, progress, **params) -> Reconstruc
         # thin plates (balcony slabs, parapets) have no thickness as polygons: the building is
         # closed without them and they come back as blocks (recon.protrusions)
         plates = thin_plates(planes, members, points, normals) if settings.openings else {}
-        snapped = snapped_soup([p for p in polygons if p.segment not in plates])
+        # the small faces on them (a slab's edge, a parapet's top: recon.small_faces) go with them:
+        # the boxes stand for those faces, and their points stay spare for the plates too small
+        # for a segment (recon.protrusions)
+        on_plates = _on_plates(plates, members, labels, points, tree, int(resolved["min_points"]),
+                               resolved["cluster_epsilon"])
+        snapped = snapped_soup([p for p in polygons if p.segment not in plates and p.segment not in on_plates])
         if plates and not (snapped.report["watertight"] and snapped.report["closure"] == "snapped"):
             plates, snapped = {}, snapped_soup(polygons)   # not closed without them either: as before
         model, mesh, snapping = snapped.polygons, snapped.mesh, snapped.report
@@ -259,7 +271,8 @@ def _reconstruct(cloud: PointCloud, debug_dir, progress, **params) -> Reconstruc
             if plates:
                 # faces of blocks and walls within 3 sigma are one plane
                 protruded = model_protrusions(mesh, plate_pieces(polygons, plates, points, 3 * noise), points,
-                                              normals, noise, reach=3 * noise, spare=np.flatnonzero(labels < 0))
+                                              normals, noise, reach=3 * noise,
+                                              spare=np.flatnonzero((labels < 0) | np.isin(labels, list(on_plates))))
                 if protruded.modeled:
                     mesh, model = protruded.mesh, model_polygons(protruded.mesh, snapped.soup)
                     snapping["faces"] = len(mesh.faces)
@@ -288,12 +301,23 @@ FEATURE_SPACINGS = 4  # the smallest feature (d_max) spans at least this many po
 
 def _noise(points: np.ndarray, labels: np.ndarray, planes: list[Plane]) -> float:
     """Robust scale (1.4826 x median absolute distance) of the claimed points off their planes."""
-    claimed = np.flatnonzero(labels >= 0)
-    if not len(claimed):
-        return 0.0
-    normals = np.array([p.normal for p in planes])[labels[claimed]]
-    offsets = np.array([p.offset for p in planes])[labels[claimed]]
-    return float(1.4826 * np.median(np.abs(np.einsum("ij,ij->i", points[claimed], normals) - offsets)))
+    return claimed_noise(points, labels, np.array([p.normal for p in planes]).reshape(-1, 3),
+                         np.array([p.offset for p in planes]))
+
+
+def _on_plates(plates: dict[int, np.ndarray], members: list[np.ndarray], labels: np.ndarray, points: np.ndarray,
+               tree: cKDTree, min_points: int, reach: float) -> set[int]:
+    """The segments under ``min_points`` (recon.small_faces) with a point within ``reach`` of a
+    thin plate's points."""
+    if not plates:
+        return set()
+    found = set()
+    for segment, index in enumerate(members):
+        if len(index) < min_points and segment not in plates:
+            near = np.concatenate(tree.query_ball_point(points[index], reach)).astype(np.int64)
+            if np.isin(labels[near], list(plates)).any():
+                found.add(segment)
+    return found
 
 
 def _thin_2d(flat: np.ndarray, cell: float) -> np.ndarray:
@@ -353,8 +377,11 @@ def segment_polygons(plane: Plane, points: np.ndarray, segment: int, settings: P
     # outline detail below an eighth of the smallest feature never reaches a polygon
     kept = _thin_2d(raw, settings.straighten.d_max / 8)
     flat = raw[kept]
+    # a segment under min_points passed ransac's small-face test as one face: its polygon is
+    # the component that holds most of its points
+    least = settings.min_points if len(raw) >= settings.min_points else len(raw) // 2
     components = alpha_components(flat, settings.alpha_factor,
-                                  max(3, int(settings.min_points * len(kept) / max(len(raw), 1))))
+                                  max(3, int(least * len(kept) / max(len(raw), 1))))
     seconds = time.perf_counter() - start
     made = []
     for shape, _ in components:

@@ -49,6 +49,16 @@ def median_deviation(residual: np.ndarray) -> float:
     return median_last(np.abs(residual - median_last(residual)))
 
 
+def claimed_noise(points: np.ndarray, labels: np.ndarray, normals: np.ndarray, offsets: np.ndarray) -> float:
+    """Robust scale (1.4826 x median absolute distance) of the claimed points (``labels`` >= 0) off
+    their segments' planes ``normals[k] . x = offsets[k]``; 0 when none is claimed."""
+    claimed = np.flatnonzero(labels >= 0)
+    if not len(claimed):
+        return 0.0
+    residual = np.einsum("ij,ij->i", points[claimed], normals[labels[claimed]]) - offsets[labels[claimed]]
+    return float(1.4826 * np.median(np.abs(residual)))
+
+
 def lmeds_plane(points: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, float, np.ndarray]:
     """(normal, offset, member mask) of the plane n . x = d best supported by ``points`` (N, 3).
 

@@ -6,7 +6,8 @@ of the remaining points, a persistent candidate pool re-scored after every
 extraction, the stopping rule "the chance of having missed a better shape is
 below ``probability``", inliers by distance ``epsilon`` and normal deviation,
 and the largest connected component on a bitmap of cell ``cluster_epsilon`` in
-the plane.  Points that no accepted shape claims stay unclaimed (-1).
+the plane.  Points that no accepted shape claims stay unclaimed (-1), but for faces under the
+minimum support that recon.small_faces finds among them afterwards.
 
 CGAL's implementation is not used because its Python binding offers no seed:
 two runs on the same cloud give different segments.
@@ -22,6 +23,7 @@ from scipy.spatial import cKDTree
 
 from snapwright.geometry import plane_frame
 from snapwright.recon.planes import fit_plane, lmeds_plane, median_deviation
+from snapwright.recon.small_faces import claim_small_faces
 
 LOCAL_NEIGHBOURS = 24
 SUBSET_SIZE = 20_000
@@ -102,6 +104,7 @@ def segment_planes(points: np.ndarray, normals: np.ndarray, settings: RansacSett
         planes.append((normal, offset))
         segment += 1
         rescore = True
+    claim_small_faces(points, normals, labels, planes, settings, tree, rng)
     return labels, planes
 
 

@@ -1,0 +1,191 @@
+"""Faces under the default minimum support (a chimney's top, a dormer's cheeks): phase 1's second look.
+
+Efficient RANSAC (Schnabel et al. 2007; thesis 5.4) accepts a shape by one fixed minimum support,
+0.3 % of the cloud by default, so a compact face of a hundred or two points never becomes a
+segment. Lowering that support for the whole search makes every candidate cheaper to beat and the
+search dearer (the stopping rule draws in inverse proportion to the support, each draw scored over
+all unclaimed points). Here only the unclaimed points are looked at again, split into clusters of
+neighbours whose normals agree; each cluster's robust plane becomes a segment when its members
+pass :meth:`Leftover.is_face`, a support derived from the noise, the members' extent and the
+chance of a plane made by clutter, instead of a constant.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import ndimage, sparse, stats
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
+
+from snapwright.geometry import plane_frame
+from snapwright.recon.planes import claimed_noise, lmeds_plane, median_deviation
+
+Z = 3.0            # standard errors that make a small face's plane certain
+NEIGHBOURS = 8     # links per point when the unclaimed points are clustered
+ROUNDS = 3         # faces taken from one cluster at most (what a face's plane leaves is tried again)
+# the fitted height at a face's border (sqrt(3) standard deviations out along an axis) has standard
+# error 2 sigma / sqrt(n): under (2 Z)^2 points it is not known within sigma / Z anywhere
+MIN_CLUSTER = int(np.ceil((2 * Z) ** 2))
+MAD_ERROR = 1.16   # standard error of a MAD scale estimate, x sigma / sqrt(n) (its efficiency is 37 %)
+
+
+def claim_small_faces(points: np.ndarray, normals: np.ndarray, labels: np.ndarray,
+                      planes: list[tuple[np.ndarray, float]], settings, tree: cKDTree,
+                      rng: np.random.Generator) -> None:
+    """Add the small faces among the unclaimed points (``labels`` -1) to ``labels`` and ``planes``.
+
+    ``settings`` are the RANSAC settings of the main extraction, ``tree`` the KD-tree of ``points``.
+    """
+    leftover = Leftover(points, normals, labels, planes, settings, tree)
+    clusters = leftover.clusters()
+    for cluster in clusters:
+        if not leftover.may_hold_face(cluster):
+            continue
+        rest = cluster
+        for _ in range(ROUNDS):
+            if len(rest) < MIN_CLUSTER:
+                break
+            normal, offset, inliers = lmeds_plane(points[rest], rng)
+            members = rest[inliers & (np.abs(normals[rest] @ normal) >= settings.normal_threshold)]
+            if len(members) < MIN_CLUSTER or not leftover.is_face(members, normal, offset):
+                break
+            labels[members] = len(planes)
+            planes.append((normal, offset))
+            leftover.claim(members)
+            rest = rest[labels[rest] < 0]
+
+
+class Leftover:
+    """The unclaimed points after the main extraction, and the tests a small face must pass."""
+
+    def __init__(self, points, normals, labels, planes, settings, tree: cKDTree):
+        self.points, self.normals, self.labels, self.planes = points, normals, labels, planes
+        self.settings, self.tree = settings, tree
+        self.index = np.flatnonzero(labels < 0)
+        self.free = np.ones(len(self.index), dtype=bool)   # still unclaimed, by position in index
+        self.local = cKDTree(points[self.index]) if len(self.index) else None
+        self.noise = claimed_noise(points, labels, np.array([p[0] for p in planes]).reshape(-1, 3),
+                                   np.array([p[1] for p in planes]))
+        # clutter spread evenly through the bounding box (a cell thick at least): the least density
+        # a chance plane can meet
+        volume = float(np.prod(np.maximum(np.ptp(points, axis=0), settings.cluster_epsilon)))
+        self.density = len(self.index) / volume
+        self.tests = 1
+
+    def clusters(self) -> list[np.ndarray]:
+        """Groups of at least MIN_CLUSTER unclaimed points, linked to neighbours within a bitmap
+        cell whose normals agree (different faces meet at an angle and stay apart)."""
+        if len(self.index) < MIN_CLUSTER:
+            return []
+        local = self.points[self.index]
+        k = min(NEIGHBOURS + 1, len(local))
+        distance, near = self.local.query(local, k=k, distance_upper_bound=self.settings.cluster_epsilon)
+        linked = np.isfinite(distance[:, 1:])
+        rows = np.repeat(np.arange(len(local)), k - 1).reshape(-1, k - 1)[linked]
+        cols = near[:, 1:][linked]
+        own = self.normals[self.index]
+        agree = np.abs(np.einsum("ij,ij->i", own[rows], own[cols])) >= self.settings.normal_threshold
+        graph = sparse.coo_matrix((np.ones(int(agree.sum()), dtype=np.int8), (rows[agree], cols[agree])),
+                                  shape=(len(local), len(local)))
+        _, component = connected_components(graph, directed=False)
+        order = np.argsort(component, kind="stable")
+        groups = np.split(order, np.flatnonzero(np.diff(component[order])) + 1)
+        clusters = [self.index[g] for g in groups if len(g) >= MIN_CLUSTER]
+        self.tests = max(len(clusters), 1)   # the chance test's Bonferroni count
+        return clusters
+
+    def may_hold_face(self, cluster: np.ndarray) -> bool:
+        """Whether the cluster is wide and large enough for a face that :meth:`is_face` could accept:
+        its middle principal spread bounds any face's narrow one, its points any face's count."""
+        spread = np.linalg.eigvalsh(np.cov(self.points[cluster].T))[1]
+        return self._wide_enough(len(cluster), self.noise, self._face_spread(spread, len(cluster)))
+
+    def _face_spread(self, variance: float, n: int) -> float:
+        """The face's own standard deviation along an in-plane axis from the points' ``variance``
+        along it: Z sampling errors below (a variance of n points is uncertain by sqrt(2 / n) of
+        itself, the normal case, more than for evenly spread points), less the noise's share."""
+        return float(np.sqrt(max(variance * (1 - Z * np.sqrt(2 / n)) - self.noise ** 2, 0.0)))
+
+    def _wide_enough(self, n: int, sigma: float, r_minor: float) -> bool:
+        cone = np.tan(np.arccos(self.settings.normal_threshold))
+        return Z * sigma <= cone * np.sqrt(n) * r_minor and np.sqrt(12) * r_minor >= self.settings.cluster_epsilon
+
+    def claim(self, members: np.ndarray) -> None:
+        self.free[np.searchsorted(self.index, members)] = False
+
+    def is_face(self, members: np.ndarray, normal: np.ndarray, offset: float) -> bool:
+        """Whether ``members`` (their robust plane ``normal . x = offset``) are a face of their own.
+
+        * Defined: the plane's tilt across the members' narrow axis, sigma / (sqrt(n) r_minor) for
+          n points of noise sigma and in-plane standard deviation r_minor (the noise's share taken
+          off, Z sampling errors below the estimate), stays Z times within the cone of point
+          normals the members were chosen by, and the face (sqrt(12) r_minor wide) is no narrower
+          than a cell of the connectivity bitmap, the resolution the segmentation works at (a
+          strip along an edge, a window's reveal), and somewhere fills a cell and its eight
+          neighbours on that bitmap (a U of parapet tops spreads wide but is narrow everywhere).
+        * As noisy as the segments found: sigma within Z standard errors of their noise (a slice
+          through two faces meeting at an edge scatters more).
+        * No chance plane: clutter as dense as the unclaimed points on either side of the slab
+          (or spread evenly through the bounding box, whichever is more) would put fewer than n
+          points into it but with probability under ``probability`` / clusters tested.
+        * No parallel structure of a segment it touches (a pane behind its wall, a parapet's far
+          side within the noise): that one's plane stands for it, as in the main extraction.
+        """
+        points, n = self.points[members], len(members)
+        residual = points @ normal - offset
+        sigma = 1.4826 * median_deviation(residual)
+        u, v = plane_frame(normal)
+        flat = np.column_stack([points @ u, points @ v])
+        r_minor = self._face_spread(np.linalg.eigvalsh(np.cov(flat.T))[0], n)
+        if not self._wide_enough(n, sigma, r_minor) or not self._fills_a_cell(flat):
+            return False
+        if sigma > self.noise * (1 + Z * MAD_ERROR / np.sqrt(n)):
+            return False
+        band = float(np.abs(residual).max())
+        low, high = flat.min(axis=0), flat.max(axis=0)
+        area = float(np.prod(np.maximum(high - low, self.settings.cluster_epsilon)))
+        expected = max(self._beside(members, normal, offset, band, flat), self.density * area * 2 * band)
+        if stats.poisson.sf(n - 1, expected) > self.settings.probability / self.tests:
+            return False
+        return not self._parallel_neighbour(members, normal, offset)
+
+    def _fills_a_cell(self, flat: np.ndarray) -> bool:
+        """Whether the members' bitmap (cells of cluster_epsilon in the plane) has a cell whose eight
+        neighbours are occupied too: three cells wide somewhere both ways, not only spread wide
+        (a U of thin rails)."""
+        cell = np.floor((flat - flat.min(axis=0)) / self.settings.cluster_epsilon).astype(np.int64)
+        occupied = np.zeros(tuple(cell.max(axis=0) + 1), dtype=bool)
+        occupied[cell[:, 0], cell[:, 1]] = True
+        return bool(ndimage.binary_erosion(occupied, structure=np.ones((3, 3), dtype=bool)).any())
+
+    def _beside(self, members, normal, offset, band, flat) -> float:
+        """Expected clutter in the slab: half the free unclaimed points with agreeing normals in the
+        two slabs as thick beside it (over the members' in-plane box)."""
+        centre = self.points[members].mean(axis=0)
+        low, high = flat.min(axis=0), flat.max(axis=0)
+        radius = float(np.hypot(*(high - low))) / 2 + 3 * band
+        near = np.asarray(self.local.query_ball_point(centre, radius), dtype=np.int64)
+        near = near[self.free[near]]
+        index = self.index[near]
+        index = index[~np.isin(index, members)]
+        points = self.points[index]
+        u, v = plane_frame(normal)
+        along_u, along_v, across = points @ u, points @ v, np.abs(points @ normal - offset)
+        inside = ((along_u >= low[0]) & (along_u <= high[0]) & (along_v >= low[1]) & (along_v <= high[1])
+                  & (across > band) & (across <= 3 * band)
+                  & (np.abs(self.normals[index] @ normal) >= self.settings.normal_threshold))
+        return float(inside.sum()) / 2
+
+    def _parallel_neighbour(self, members, normal, offset) -> bool:
+        """Whether a segment the members touch (within a bitmap cell) is parallel to them (normal
+        threshold) and holds them within the main extraction's wide LMedS band (3 epsilon)."""
+        distance, near = self.tree.query(self.points[members], k=NEIGHBOURS,
+                                         distance_upper_bound=self.settings.cluster_epsilon)
+        touching = np.unique(self.labels[near[np.isfinite(distance)]])
+        own = self.points[members]
+        for segment in touching[touching >= 0]:
+            other, other_offset = self.planes[segment]
+            if (abs(float(other @ normal)) >= self.settings.normal_threshold
+                    and np.median(np.abs(own @ other - other_offset)) < 3 * self.settings.epsilon):
+                return True
+        return False
