@@ -32,17 +32,20 @@ class CreaseGaps:
 
     def open_edges_explained(self, model: PolygonMesh, r_max: float) -> bool:
         """Does every open edge of ``model`` (boundary or non-manifold, by vertex index) lie near
-        a crease gap wider than ``r_max`` (within twice that gap of where it was measured: the
-        outline of an occlusion reaches about its width away from the crease)?"""
+        a crease gap wider than ``r_max`` (within twice that gap of some sample where it was
+        measured: the outline of an occlusion reaches about its width away from the crease, and
+        the nearest sample may be the hole's rim, where the gap is smallest)?"""
         wide = self.gaps > r_max
         edges = np.array([e for e, count in edge_use_counts(model).items() if count != 2], dtype=np.int64)
         if not len(edges):
             return True
         if not wide.any():
             return False
+        samples, reach = self.samples[wide], 2 * self.gaps[wide]
         middles = model.vertices[edges].mean(axis=1)
-        distance, nearest = cKDTree(self.samples[wide]).query(middles)
-        return bool(np.all(distance <= 2 * self.gaps[wide][nearest]))
+        candidates = cKDTree(samples).query_ball_point(middles, float(reach.max()))
+        return all(len(near) and np.any(np.linalg.norm(samples[near] - middle, axis=1) <= reach[near])
+                   for middle, near in zip(middles, candidates))
 
 
 def crease_gaps(truth: PolygonMesh, scan: PointCloud, step: float) -> CreaseGaps:

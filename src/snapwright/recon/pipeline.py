@@ -255,8 +255,17 @@ def _reconstruct(cloud: PointCloud, debug_dir, progress, **params) -> Reconstruc
         on_plates = _on_plates(plates, members, labels, points, tree, int(resolved["min_points"]),
                                resolved["cluster_epsilon"])
         snapped = snapped_soup([p for p in polygons if p.segment not in plates and p.segment not in on_plates])
-        if plates and not (snapped.report["watertight"] and snapped.report["closure"] == "snapped"):
+        if plates and not _closes(snapped):
             plates, snapped = {}, snapped_soup(polygons)   # not closed without them either: as before
+        small = {k for k, index in enumerate(members) if len(index) < int(resolved["min_points"])}
+        if small and not snapped.report["watertight"]:
+            # the small faces are phase 1's second look (recon.small_faces): a building that closes
+            # without them is not left open for them (balconies scanned without oriented normals,
+            # where no plate takes their slab edges out of the snap)
+            without = snapped_soup([p for p in polygons if p.segment not in plates and p.segment not in small])
+            if without.report["watertight"]:
+                snapped = without
+                snapped.report["small_faces_dropped"] = len(small)
         model, mesh, snapping = snapped.polygons, snapped.mesh, snapped.report
         lap("snapping")
         if settings.openings and snapping["watertight"] and snapping["closure"] == "snapped":
@@ -297,6 +306,11 @@ def _reconstruct(cloud: PointCloud, debug_dir, progress, **params) -> Reconstruc
 # about a metre for a typical house, the scale the thesis's weights were chosen at.
 LENGTH_UNITS_PER_DIAGONAL = 30
 FEATURE_SPACINGS = 4  # the smallest feature (d_max) spans at least this many point spacings
+
+
+def _closes(snapped) -> bool:
+    """Did the snap close the building by itself (not by a 2.5D or LoD1 fallback)?"""
+    return bool(snapped.report["watertight"] and snapped.report["closure"] == "snapped")
 
 
 def _noise(points: np.ndarray, labels: np.ndarray, planes: list[Plane]) -> float:
