@@ -261,14 +261,20 @@ def test_with_the_photo_an_edge_placed_on_its_neighbours_ends_moves_out_to_a_fai
     assert np.hypot(*(refined.corners - OPENING).T).max() < 1.0, refined.corners
 
 
+def _blue_glass_in_a_red_wall(seed: int) -> np.ndarray:
+    """A colour photo of blue glass (OPENING's rectangle) in a red wall, both of grey 101.6 (BGR
+    weights of ITU-R 601), with noise."""
+    rng = np.random.default_rng(seed)
+    image = np.empty((300, 400, 3))
+    image[:] = [60.0, 80.0, 160.0]
+    image[150:230, 200:300] = [160.0, 111.3, 60.0]
+    return np.clip(np.rint(image + rng.normal(0, 2, image.shape)), 0, 255).astype(np.uint8)
+
+
 def test_with_a_colour_photo_an_outline_of_one_grey_is_found_by_its_colour():
     """Blue glass in a red wall, both of one grey (BGR weights of ITU-R 601): no grey step at the
     top, which has no segment; the colour photo places it, its grey copy leaves it unmatched."""
-    rng = np.random.default_rng(9)
-    image = np.empty((300, 400, 3))
-    image[:] = [60.0, 80.0, 160.0]                                              # grey 101.6
-    image[150:230, 200:300] = [160.0, 111.3, 60.0]                              # grey 101.6
-    photo = np.clip(np.rint(image + rng.normal(0, 2, image.shape)), 0, 255).astype(np.uint8)
+    photo = _blue_glass_in_a_red_wall(9)
     segments = _rectangle_lines(200, 150, 300, 230)[1:]                         # no top segment
     sketch = OPENING + [[-4.0, -6.0], [5.0, 5.0], [4.0, 3.0], [-5.0, -2.0]]
     refined = snap_sketch(sketch, segments, distance_tolerance=12.0, image=photo)
@@ -366,11 +372,7 @@ def test_with_a_colour_photo_two_unmatched_edges_of_one_grey_are_found_as_unlike
     an unmatched neighbour (the right), so neither its neighbours' step ends nor the colour
     without the grey (only between two snapped neighbours) place it; the step where the photo
     turns from unlike the wall to the wall's colour, outward, does, and then the right edge."""
-    rng = np.random.default_rng(12)
-    image = np.empty((300, 400, 3))
-    image[:] = [60.0, 80.0, 160.0]                                              # grey 101.6
-    image[150:230, 200:300] = [160.0, 111.3, 60.0]                              # grey 101.6
-    photo = np.clip(np.rint(image + rng.normal(0, 2, image.shape)), 0, 255).astype(np.uint8)
+    photo = _blue_glass_in_a_red_wall(12)
     segments = _rectangle_lines(200, 150, 300, 230)[2:]                         # bottom and left
     sketch = OPENING + [[-4.0, -6.0], [5.0, 5.0], [4.0, 3.0], [-5.0, -2.0]]
     refined = snap_sketch(sketch, segments, distance_tolerance=12.0, image=photo)
