@@ -252,12 +252,11 @@ def _reconstruct(cloud: PointCloud, debug_dir, progress, **params) -> Reconstruc
         # the small faces on them (a slab's edge, a parapet's top: recon.small_faces) go with them:
         # the boxes stand for those faces, and their points stay spare for the plates too small
         # for a segment (recon.protrusions)
-        on_plates = _on_plates(plates, members, labels, points, tree, int(resolved["min_points"]),
-                               resolved["cluster_epsilon"])
+        small = {k for k, index in enumerate(members) if len(index) < int(resolved["min_points"])}
+        on_plates = _on_plates(plates, small, members, labels, points, tree, resolved["cluster_epsilon"])
         snapped = snapped_soup([p for p in polygons if p.segment not in plates and p.segment not in on_plates])
         if plates and not _closes(snapped):
             plates, snapped = {}, snapped_soup(polygons)   # not closed without them either: as before
-        small = {k for k, index in enumerate(members) if len(index) < int(resolved["min_points"])}
         if small and not snapped.report["watertight"]:
             # the small faces are phase 1's second look (recon.small_faces): a building that closes
             # without them is not left open for them (balconies scanned without oriented normals,
@@ -319,16 +318,14 @@ def _noise(points: np.ndarray, labels: np.ndarray, planes: list[Plane]) -> float
                          np.array([p.offset for p in planes]))
 
 
-def _on_plates(plates: dict[int, np.ndarray], members: list[np.ndarray], labels: np.ndarray, points: np.ndarray,
-               tree: cKDTree, min_points: int, reach: float) -> set[int]:
-    """The segments under ``min_points`` (recon.small_faces) with a point within ``reach`` of a
-    thin plate's points."""
-    if not plates:
-        return set()
+def _on_plates(plates: dict[int, np.ndarray], small: set[int], members: list[np.ndarray], labels: np.ndarray,
+               points: np.ndarray, tree: cKDTree, reach: float) -> set[int]:
+    """The ``small`` segments (under min_points: recon.small_faces) with a point within ``reach``
+    of a thin plate's points."""
     found = set()
-    for segment, index in enumerate(members):
-        if len(index) < min_points and segment not in plates:
-            near = np.concatenate(tree.query_ball_point(points[index], reach)).astype(np.int64)
+    for segment in small if plates else ():
+        if segment not in plates:
+            near = np.concatenate(tree.query_ball_point(points[members[segment]], reach)).astype(np.int64)
             if np.isin(labels[near], list(plates)).any():
                 found.add(segment)
     return found
