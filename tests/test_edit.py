@@ -403,3 +403,34 @@ def test_a_change_of_sign_of_zero_is_recorded_and_undone():
     from snapwright.model.model import apply_diff
     apply_diff(model, diff, forward=False)
     assert model.canonical() == before
+
+
+def test_the_editor_outlines_a_segment_as_reconstruct_does(tmp_path):
+    """Re-polygonizing (split_segment) takes its edges from the neighbouring planes as reconstruct
+    does (recon.neighbour_corners): with the labels unchanged, every segment's outline is the
+    reconstruction's, on a house where the neighbours' lines change some of them."""
+    from snapwright.model import Plane
+    from snapwright.recon.pipeline import reconstruct
+    from snapwright.synth import ScanSettings, make_building, simulate_scan
+
+    scan = simulate_scan(make_building("dormer", 0), ScanSettings(noise=0.005, scanners="all", seed=0))
+    cloud = PointCloud(scan.points, scan.normals)
+    reconstruction = reconstruct(cloud, snap=False)
+    project = Project.from_reconstruction(tmp_path / "dormer.snapwright", cloud, reconstruction, {})
+    context = project._context()
+    labels = project.cloud()["labels"]
+    segments = project.model.segments
+    refitted = 0
+    for key, record in segments.items():
+        plane = Plane(np.asarray(record["normal"]), record["offset"])
+        members = cloud.points[labels == key]
+        made = context.polygonize(plane, members, key, labels, segments)
+        expected = [p for p in reconstruction.polygons if p.segment == key]
+        assert len(made) == len(expected)
+        for mine, theirs in zip(made, expected):
+            assert np.allclose(mine.exterior, theirs.exterior, atol=1e-9)
+        alone = context.polygonize(plane, members, key, np.where(labels == key, key, -1), segments)
+        refitted += any(len(a.exterior) != len(m.exterior) or not np.allclose(a.exterior, m.exterior)
+                        for a, m in zip(alone, made))
+    assert refitted >= 1
+    project.close()

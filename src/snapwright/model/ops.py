@@ -41,7 +41,8 @@ class EditContext:
     scale: float                                   # r_max: lengths below scale x 1e-6 are degenerate
     points: np.ndarray | None = None               # (N, 3) the cloud
     labels: np.ndarray | None = None               # (N,) segment per point
-    polygonize: Callable | None = None             # (plane, points, segment) -> [PlanarPolygon]
+    polygonize: Callable | None = None             # (plane, points, segment, labels, segments) -> [PlanarPolygon]:
+                                                   # labels and segment records after the edit
     fit_plane: Callable | None = None              # (points) -> (normal, offset)
     photos: object | None = None                   # the project's photo.workspace.PhotoWorkspace
     segment_cloud: Callable | None = None          # () -> (SegmentCloud, segment ids) | None
@@ -536,7 +537,9 @@ def split_segment(change: Change, args: dict, context: EditContext) -> set:
         if polygon["segment"] == key:
             remove_polygon(change, pid)
     new_key = change.new_id("segment")
-    changed: set = set()
+    labels = context.labels.copy()
+    labels[members[cluster == 1]] = new_key
+    planes = {}
     for part, segment in ((0, key), (1, new_key)):
         chosen = members[cluster == part]
         normal, offset = context.fit_plane(context.points[chosen])
@@ -544,8 +547,12 @@ def split_segment(change: Change, args: dict, context: EditContext) -> set:
             normal, offset = -normal, -offset
         change.put("segment", segment, {"id": segment, "normal": [float(x) for x in normal], "offset": float(offset),
                                         "points": int(len(chosen))})
-        plane_id = new_plane(change, normal, offset, segment)
-        for made in context.polygonize(change.model.plane(plane_id), context.points[chosen], segment):
+        planes[segment] = new_plane(change, normal, offset, segment)
+    changed: set = set()
+    # both halves' planes first: each half's outline may run along the other's (recon.neighbour_corners)
+    for segment, plane_id in planes.items():
+        for made in context.polygonize(change.model.plane(plane_id), context.points[labels == segment], segment,
+                                       labels, model.segments):
             rings = [made.exterior.tolist()] + [h.tolist() for h in made.holes]
             changed.add(new_polygon(change, plane_id, rings, segment=segment))
     change.relabel(members[cluster == 1], key, new_key)

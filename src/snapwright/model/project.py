@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Callable
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from snapwright.errors import SnapwrightError
 from snapwright.io.mesh import PolygonMesh
@@ -41,6 +42,7 @@ class Project:
         self.model = store.load_model()
         self.lock = threading.RLock()
         self._cloud: dict[str, np.ndarray | None] | None = None
+        self._tree: cKDTree | None = None
         self._closed = closed(self.model)
         self._photos = None      # the PhotoWorkspace once asked for; False: the project has no network
         self.textures = TextureBank(store)
@@ -306,6 +308,7 @@ class Project:
                               textures=self.textures)
         polygonize = self.store.meta("polygonize")
         if polygonize and (self.store.array("points") is not None or self.store.meta("cloud_path")):
+            from snapwright.recon.neighbour_corners import NeighbourLines
             from snapwright.recon.pipeline import PolygonizeSettings, segment_polygons
             from snapwright.recon.planes import lmeds_plane
             from snapwright.recon.straighten import StraightenSettings
@@ -317,9 +320,24 @@ class Project:
                                           float(polygonize.get("spacing", 0.0)))   # projects before 2026-12-17: none
             seed = int(polygonize.get("seed", 0))
             context.points, context.labels = cloud["points"], cloud["labels"]
-            context.polygonize = lambda plane, points, segment: segment_polygons(plane, points, segment, settings)[0]
+            # the outlines' edges from the neighbouring planes, as in reconstruct; the connectivity
+            # cell is stored since 2026-12-18 (before: its default, 5 spacings)
+            reach = float(polygonize.get("cluster_epsilon", 5 * settings.spacing))
+
+            def polygonize_segment(plane, points, segment, labels, segments):
+                lines = NeighbourLines(labels, _planes_by_segment(segments, labels), self._point_tree(),
+                                       reach, settings.straighten.d_max) if reach > 0 else None
+                return segment_polygons(plane, points, segment, settings, lines)[0]
+
+            context.polygonize = polygonize_segment
             context.fit_plane = lambda points: lmeds_plane(points, np.random.default_rng(seed))[:2]
         return context
+
+    def _point_tree(self) -> cKDTree:
+        """A k-d tree of the cloud, built on the first re-polygonizing edit."""
+        if self._tree is None:
+            self._tree = cKDTree(self.cloud()["points"])
+        return self._tree
 
     def _write(self, diff: dict, forward: bool) -> None:
         for kind, key, before, after in diff["records"]:
@@ -401,6 +419,17 @@ def model_polygons_of(reconstruction) -> list[PlanarPolygon]:
     return reconstruction.polygons
 
 
+def _planes_by_segment(segments: dict, labels: np.ndarray) -> list:
+    """The plane of each segment id, as a list indexed by the points' labels; an id with no record
+    (ids are never reused, and every id a point carries has its record) gets a placeholder."""
+    from snapwright.model import Plane
+
+    planes = [Plane(np.array([0.0, 0.0, 1.0]), 0.0)] * (max(int(labels.max(initial=-1)), *segments, -1) + 1)
+    for key, record in segments.items():
+        planes[int(key)] = Plane(np.asarray(record["normal"], dtype=np.float64), float(record["offset"]))
+    return planes
+
+
 def _write_model(store: Store, model: Model, detail: dict, seconds: float) -> None:
     store.put_model(model)
     store.add_log(time.time(), "create", detail, seconds)
@@ -419,7 +448,7 @@ def _write_reconstruction(store: Store, cloud: PointCloud, reconstruction, param
     store.set_meta("polygonize", {"d_max": resolved["d_max"], "min_points": resolved["min_points"],
                                   "alpha_factor": settings.alpha_factor, "sigma_degrees": settings.sigma_degrees,
                                   "lam": settings.lam, "mu": settings.mu, "seed": settings.seed,
-                                  "spacing": spacing})
+                                  "spacing": spacing, "cluster_epsilon": resolved["cluster_epsilon"]})
     store.set_meta("cloud_path", None if source is None else os.fspath(Path(source).resolve()))
     store.set_meta("reconstruction", reconstruction.report())
     if embed_cloud:

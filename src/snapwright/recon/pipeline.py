@@ -216,9 +216,7 @@ def _reconstruct(cloud: PointCloud, debug_dir, progress, **params) -> Reconstruc
     lines = NeighbourLines(labels, planes, tree, resolved["cluster_epsilon"], resolved["d_max"])
     for segment, (plane, index) in enumerate(zip(planes, members)):
         report("polygons", 0.4 + 0.2 * segment / max(len(planes), 1))
-        made, flat, components, seconds_spent = segment_polygons(plane, points[index], segment, polygonize)
-        own = plane.to_2d(points[index])
-        made = [lines.refit(polygon, [shape for shape, _ in components], own) for polygon in made]
+        made, flat, components, seconds_spent = segment_polygons(plane, points[index], segment, polygonize, lines)
         boundary_seconds += seconds_spent
         polygons += made
         if pictures:
@@ -376,9 +374,10 @@ class PolygonizeSettings:
     spacing: float = 0.0     # the cloud's mean spacing: no ring's d_max goes below FEATURE_SPACINGS of it
 
 
-def segment_polygons(plane: Plane, points: np.ndarray, segment: int, settings: PolygonizeSettings
-                     ) -> tuple[list[PlanarPolygon], np.ndarray, list, float]:
-    """The straightened polygons of one segment's (N, 3) points on ``plane``.
+def segment_polygons(plane: Plane, points: np.ndarray, segment: int, settings: PolygonizeSettings,
+                     lines: NeighbourLines | None = None) -> tuple[list[PlanarPolygon], np.ndarray, list, float]:
+    """The straightened polygons of one segment's (N, 3) points on ``plane``, their outlines
+    taken from the neighbouring planes where ``lines`` bound them (recon.neighbour_corners).
 
     Also returns the thinned 2D points and alpha-shape components (for pictures) and the
     seconds the boundaries took.
@@ -399,6 +398,8 @@ def segment_polygons(plane: Plane, points: np.ndarray, segment: int, settings: P
         polygon = _straightened(orient(shape, 1.0), plane, segment, settings, raw)
         if polygon is not None:
             made.append(polygon)
+    if lines is not None:
+        made = [lines.refit(polygon, [shape for shape, _ in components], raw) for polygon in made]
     return made, flat, components, seconds
 
 
