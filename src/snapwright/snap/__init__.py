@@ -48,7 +48,8 @@ def snap_polygons(polygons: list[PlanarPolygon], settings: SnapSettings, *, open
     """Snap, merge coplanar neighbours, snap again if anything merged, weld and close."""
     clock = time.perf_counter()
     soup = Soup.from_polygons(polygons)
-    state = snap(soup, settings)
+    evidence = {"points": points, "point_segments": point_segments}
+    state = snap(soup, settings, **evidence)
     merged = 0
     for _ in range(MERGE_PASSES):
         merged_polygons, count = merge_coplanar(soup, state.matches, coplanar_tolerance or settings.r_max / 4,
@@ -56,7 +57,7 @@ def snap_polygons(polygons: list[PlanarPolygon], settings: SnapSettings, *, open
         if not count:
             break
         merged += count
-        soup, state = _snap_again(merged_polygons, settings, state)
+        soup, state = _snap_again(merged_polygons, settings, state, evidence)
     unmatched = unmatched_holes(soup, state.matches)
     if unmatched:
         # a hole whose rim meets no other polygon along an edge is a gap in the scan (an occluded
@@ -66,13 +67,13 @@ def snap_polygons(polygons: list[PlanarPolygon], settings: SnapSettings, *, open
         polygons_now = soup.to_polygons()
         for polygon, hole in sorted(unmatched, reverse=True):
             del polygons_now[polygon].holes[hole]
-        soup, state = _snap_again(polygons_now, settings, state)
+        soup, state = _snap_again(polygons_now, settings, state, evidence)
     stray = stray_polygons(soup, state.matches)
     if len(stray):
         # pieces that touch nothing and are small beside the building (a chimney fragment, a patch
         # of terrace, a plane fitted to a few wall points) cannot be closed: they are left out
         keep = [p for i, p in enumerate(soup.to_polygons()) if i not in set(stray.tolist())]
-        soup, state = _snap_again(keep, settings, state)
+        soup, state = _snap_again(keep, settings, state, evidence)
     closing = time.perf_counter()
     closed = close_mesh(soup, state.matches, open_ground, ground_z, ground_band=settings.r_max,
                         points=points, point_segments=point_segments, noise=noise)
@@ -108,10 +109,12 @@ def snap_polygons(polygons: list[PlanarPolygon], settings: SnapSettings, *, open
     return SnapResult(model_polygons(closed.mesh, soup), closed.mesh, state, report, soup)
 
 
-def _snap_again(polygons: list[PlanarPolygon], settings: SnapSettings, before: SnapState) -> tuple[Soup, SnapState]:
-    """Snap a changed soup afresh; the report counts the work of both passes."""
+def _snap_again(polygons: list[PlanarPolygon], settings: SnapSettings, before: SnapState,
+                evidence: dict) -> tuple[Soup, SnapState]:
+    """Snap a changed soup afresh (``evidence``: snap's points and point_segments); the report
+    counts the work of both passes."""
     soup = Soup.from_polygons(polygons)
-    state = snap(soup, settings)
+    state = snap(soup, settings, **evidence)
     for stage, seconds in before.report["seconds"].items():
         state.report["seconds"][stage] += seconds
     for counter in ("rounds", "gauss_newton_steps"):

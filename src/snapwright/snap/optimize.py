@@ -6,10 +6,12 @@ displacement in its polygon's frame.
 Energy (squared residuals, distances in units of ``length_unit``):
 
     lambda_snap E_snap    matched vertex-vertex / vertex-edge / vertex-face distances
-  + lambda_ref  E_ref     vertices' distances to their polygon's initial (fitted) plane
+  + lambda_ref  E_ref     vertices' distances to their polygon's initial (fitted) plane, or (given a
+                          PointReference) the plane's distances to it at the segment's points
   + lambda_perp (E_perp1 + E_perp2)   normals of adjacent polygons, and successive edges, that are
                           within 20 degrees of a right angle pushed to exactly 90 degrees
-  + lambda_cur  E_cur     each vertex held near where it was when this optimization began
+  + lambda_cur  E_cur     each vertex held near an anchor (where a search round began, or where
+                          the step starts: then only a damping)
 
 Each iteration solves the linearized problem with a sparse solver and moves every frame by the
 helical motion of (c, cbar) (Pottmann et al. 2006), so frames stay orthonormal: a polygon is
@@ -144,12 +146,59 @@ def _damping(diagonal: np.ndarray, damping: float) -> np.ndarray:
     return damping * max(diagonal.max(), 1e-300) + damping * diagonal + 1e-300
 
 
+@dataclass(frozen=True)
+class PointReference:
+    """E_ref measured at a polygon's points rather than at its vertices: the squared distances
+    between the polygon's plane and its reference plane at the points of its segment.
+
+    Its minimum is the same reference plane, but its stiffness is the plane fit's own information
+    (the points' count and spread, the inverse of the fit's covariance up to the noise), so where
+    more planes meet than can pass through one point, the closure moves the less certain planes.
+    Only the moment matrix of the points is kept, as four rows: F with F^T F = sum [p; 1][p; 1]^T.
+    """
+    polygons: np.ndarray   # (Q,) the polygons held this way (the others by their vertices)
+    centres: np.ndarray    # (Q, 3) their points' mean, about which the moments are taken
+    factors: np.ndarray    # (Q, 4, 4) F, each point weighing (held vertices) / (their points)
+
+    @classmethod
+    def of(cls, soup: Soup, points: np.ndarray, point_segments: np.ndarray) -> "PointReference | None":
+        """The point reference of every polygon with a reference plane and >= 3 points of its
+        segment. Each point weighs as much as (held vertices) / (their points): E_ref keeps
+        the total weight it has at the vertices, shared among the planes by their evidence."""
+        candidates = [i for i in range(soup.polygon_count)
+                      if soup.segments[i] >= 0 and np.isfinite(soup.reference[i, 0])]
+        order = np.argsort(point_segments, kind="stable")
+        bounds = np.searchsorted(point_segments[order], [soup.segments[candidates], soup.segments[candidates] + 1])
+        polygons, centres, moments = [], [], []
+        for i, start, end in zip(candidates, *bounds):
+            if end - start < 3:
+                continue
+            own = points[order[start:end]]
+            centre = own.mean(axis=0)
+            local = own - centre
+            moment = np.zeros((4, 4))
+            moment[:3, :3], moment[3, 3] = local.T @ local, len(own)
+            polygons.append(i)
+            centres.append(centre)
+            moments.append(moment)
+        if not polygons:
+            return None
+        polygons = np.array(polygons)
+        moments = np.array(moments)
+        scale = np.isin(soup.polygon, polygons).sum() / moments[:, 3, 3].sum()
+        values, vectors = np.linalg.eigh(moments * scale)
+        factors = np.sqrt(np.maximum(values, 0))[..., None] * np.swapaxes(vectors, 1, 2)
+        return cls(polygons, np.array(centres), factors)
+
+
 def gauss_newton_step(soup: Soup, matches: Matches, weights: Weights, length_unit: float,
-                      frozen: np.ndarray | None = None, anchor: np.ndarray | None = None) -> float:
+                      frozen: np.ndarray | None = None, anchor: np.ndarray | None = None,
+                      point_reference: PointReference | None = None) -> float:
     """One linearize-solve-update step; returns the largest vertex displacement.
 
     ``anchor`` (V, 3) are the positions E_cur holds the vertices near (default: where they are
-    now, which makes E_cur a damping of this step only).
+    now, which makes E_cur a damping of this step only). ``point_reference`` measures E_ref of
+    its polygons at their points (:class:`PointReference`) instead of at their vertices.
 
     ``frozen`` (P,) bool keeps those polygons and their vertices where they are (a local re-snap).
     """
@@ -197,7 +246,11 @@ def gauss_newton_step(soup: Soup, matches: Matches, weights: Weights, length_uni
         system.entries(rows, 6 * face[:, None] + np.arange(3), w * cross(n, positions[v] - soup.origins[face]))
         system.entries(rows, 6 * face[:, None] + 3 + np.arange(3), -w * n)
 
-    held = np.flatnonzero(np.isfinite(soup.reference[soup.polygon, 0]) & moving)
+    by_vertices = np.isfinite(soup.reference[:, 0])
+    if point_reference is not None:
+        by_vertices[point_reference.polygons] = False
+        _point_reference_rows(system, soup, normals, point_reference, s_ref * scale, frozen)
+    held = np.flatnonzero(by_vertices[soup.polygon] & moving)
     if len(held):
         reference = soup.reference[soup.polygon[held]]
         w = s_ref * scale
@@ -249,6 +302,33 @@ def gauss_newton_step(soup: Soup, matches: Matches, weights: Weights, length_uni
         free[system.vertex_column0 + 2 * vertices + 1] = True
     delta = system.solve(free)
     return apply_motion(soup, delta, positions)
+
+
+def _point_reference_rows(system: _System, soup: Soup, normals: np.ndarray, reference: PointReference,
+                          weight: float, frozen: np.ndarray | None) -> None:
+    """The rows F (pi - pi_ref) of :class:`PointReference`, pi = (n, -n . (o - centre)) the
+    polygon's plane about its points' centre; its motion (c, cbar) turns n by c x n about the
+    frame's origin o and moves o by cbar."""
+    polygons, centres, factors = reference.polygons, reference.centres, reference.factors
+    if frozen is not None:
+        keep = ~frozen[polygons]
+        polygons, centres, factors = polygons[keep], centres[keep], factors[keep]
+    if not len(polygons):
+        return
+    n, held = normals[polygons], soup.reference[polygons]
+    lever = soup.origins[polygons] - centres
+    plane = np.concatenate([n, -np.einsum("ij,ij->i", n, lever)[:, None]], axis=1)
+    # the reference plane about the same centre: n0 . x = d0 becomes n0 . (x - centre) = d0 - n0 . centre
+    target = np.concatenate([held[:, :3], (np.einsum("ij,ij->i", held[:, :3], centres) - held[:, 3])[:, None]], axis=1)
+    rows = system.new_rows(weight * np.einsum("bij,bj->bi", factors, plane - target))
+    derivative = np.zeros((len(polygons), 4, 6))
+    # d(c x n)/dc = -[n]_x; d(-n' . (o' - centre)) = -(n x (o - centre)) . c - n . cbar
+    derivative[:, 0, 1], derivative[:, 0, 2], derivative[:, 1, 2] = n[:, 2], -n[:, 1], n[:, 0]
+    derivative[:, 1, 0], derivative[:, 2, 0], derivative[:, 2, 1] = -n[:, 2], n[:, 1], -n[:, 0]
+    derivative[:, 3, :3] = -cross(n, lever)
+    derivative[:, 3, 3:] = -n
+    system.entries(rows[..., None], 6 * polygons[:, None, None] + np.arange(6),
+                   weight * np.einsum("bij,bjk->bik", factors, derivative))
 
 
 def apply_motion(soup: Soup, delta: np.ndarray, before: np.ndarray) -> float:

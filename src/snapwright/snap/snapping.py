@@ -11,15 +11,20 @@ import shapely
 from scipy.spatial import cKDTree
 
 from snapwright.snap.bounds import within_bounds
-from snapwright.snap.optimize import Weights, gauss_newton_step
+from snapwright.snap.optimize import PointReference, Weights, gauss_newton_step
 from snapwright.snap.prune import global_prune, local_prune, vertex_edge_distance
 from snapwright.snap.search import Matches, find_matches, polygons_in_reach
 from snapwright.snap.soup import Soup
 
-# A final pass with the snapping weight raised this much closes the gaps the data terms leave open
-# where more planes meet than a point can satisfy (e.g. four roof faces at an apex), so that
-# welding matched vertices moves them by round-off only.
+# The polish (a last pass with the matches of the settled rounds) raises the snapping weight this
+# much: it closes the gaps the data terms leave open where more planes meet than a point can
+# satisfy (e.g. four roof faces at an apex), so that welding matched vertices moves them by
+# round-off only.
 CLOSING_WEIGHT = 1e4
+# The polish squares only angles within this many degrees of 90: what the plane fits' errors
+# (milliradians) explain; a roof pitched 8 degrees is not a wall a fit turned by 8 degrees, and
+# squaring it turned the walls below it.
+POLISH_RIGHT_ANGLE_DEGREES = 5.0
 RESNAP_STEPS = 3
 
 
@@ -41,8 +46,17 @@ class SnapState:
 
 
 def snap(soup: Soup, settings: SnapSettings, active: np.ndarray | None = None,
-         frozen: np.ndarray | None = None, fixed: Matches | None = None) -> SnapState:
+         frozen: np.ndarray | None = None, fixed: Matches | None = None,
+         points: np.ndarray | None = None, point_segments: np.ndarray | None = None) -> SnapState:
     """Snap ``soup`` in place.
+
+    Rounds of search and optimization (thesis 5.5; E_cur holds each round near where it began,
+    which keeps E_perp2 from collapsing edges and the rounds stable) run until the matches stop
+    changing. A polish with those matches then closes every gap (:data:`CLOSING_WEIGHT`) at the
+    minimum of the data terms, E_cur only damping each step: the rounds close centimetre gaps
+    partly by turning planes, the polish turns them back and moves vertices along the planes.
+    With ``points`` (N, 3) and their ``point_segments`` (N,), the polish measures E_ref at the
+    points of each polygon's segment (:class:`snapwright.snap.optimize.PointReference`).
 
     For a local re-snap: ``active`` (V,) bool limits the search and the pruning to matches with
     an element there, ``fixed`` are the matches kept from before elsewhere, ``frozen`` (P,) bool
@@ -83,12 +97,15 @@ def snap(soup: Soup, settings: SnapSettings, active: np.ndarray | None = None,
         if settled and repeated:
             break
     clock = time.perf_counter()
-    closing = Weights(settings.weights.snap * CLOSING_WEIGHT, settings.weights.ref, settings.weights.perp,
-                      settings.weights.cur, settings.weights.right_angle_window_degrees)
-    anchor = soup.positions()
+    reference = None if points is None or point_segments is None else PointReference.of(soup, points, point_segments)
+    polish = dataclasses.replace(settings.weights, snap=settings.weights.snap * CLOSING_WEIGHT,
+                                 right_angle_window_degrees=POLISH_RIGHT_ANGLE_DEGREES)
     for _ in range(settings.steps):
         steps += 1
-        moved, matches, refused = safe_step(soup, matches, closing, settings.length_unit, frozen, anchor)
+        # E_cur anchored where each step starts (no anchor) only damps the step: the polish
+        # converges to the minimum of the data terms, whatever the rounds' E_cur left behind
+        moved, matches, refused = safe_step(soup, matches, polish, settings.length_unit, frozen,
+                                            point_reference=reference)
         pruned["degenerate step"] += refused
         if moved < tolerance:
             break
@@ -184,7 +201,7 @@ def neighbourhood(soup: Soup, positions: np.ndarray, active: np.ndarray, moving:
 
 def safe_step(soup: Soup, matches: Matches, weights: Weights, length_unit: float,
               frozen: np.ndarray | None, anchor: np.ndarray | None = None,
-              attempts: int = 8) -> tuple[float, Matches, int]:
+              point_reference: PointReference | None = None, attempts: int = 8) -> tuple[float, Matches, int]:
     """A Gauss-Newton step that never leaves a polygon folded or self-intersecting.
 
     Pruning keeps the matches consistent, but real data can still hold a pair of matches that
@@ -196,7 +213,7 @@ def safe_step(soup: Soup, matches: Matches, weights: Weights, length_unit: float
     for _ in range(attempts):
         saved = (soup.origins.copy(), soup.axes1.copy(), soup.axes2.copy(), soup.xy.copy())
         before = soup.positions()
-        moved = gauss_newton_step(soup, matches, weights, length_unit, frozen, anchor)
+        moved = gauss_newton_step(soup, matches, weights, length_unit, frozen, anchor, point_reference)
         moving = np.arange(soup.polygon_count) if frozen is None else np.flatnonzero(~frozen)
         broken = moving[~_intact(soup, moving, saved[3])]
         if not len(broken):
