@@ -6,6 +6,10 @@ Each reconstructed polygon is assigned to the region most of its points come
 from (the scan's ``face`` attribute), and each region with enough points is
 checked: how many polygons it got, plane angle and offset, corner positions and
 vertex count.
+
+Corners are judged where the scan saw them: a true corner in an occlusion hole (or hidden
+from every scanner) has no points of its face around it, phase 1 rightly follows the points
+there, and closing it is snapping's work (thesis 5.5), not the polygon's.
 """
 
 from __future__ import annotations
@@ -60,9 +64,10 @@ class FaceReport:
     polygons: int
     normal_degrees: float
     offset: float            # relative to the diagonal
-    corner_error: float      # largest distance from a true corner to the nearest polygon vertex / diagonal
+    corner_error: float      # largest distance from a seen true corner to the nearest polygon vertex / diagonal
     vertices: int
     truth_vertices: int
+    unseen_corners: int = 0  # true corners the scan did not see (see seen_corners), left out of corner_error
 
 
 def truth_regions(truth: PolygonMesh, tolerance: float = 1e-4) -> tuple[list[Region], np.ndarray]:
@@ -100,9 +105,48 @@ def truth_regions(truth: PolygonMesh, tolerance: float = 1e-4) -> tuple[list[Reg
     return regions, region_of
 
 
+def seen_corners(region: Region, points: np.ndarray, corners: np.ndarray, radius: float,
+                 share: float = 0.5) -> np.ndarray:
+    """Which of the region's true ``corners`` (C, 3) the scan saw: its (N, 3) ``points`` within
+    ``radius`` of the corner number at least one and ``share`` of what the region's mean density
+    puts on the part of that disc inside the region (a corner's disc is only partly on its face)."""
+    density = len(points) / max(region.shape.area, 1e-300)
+    flat = region.plane.to_2d(corners)
+    discs = shapely.buffer(shapely.points(flat), radius)
+    expected = density * shapely.area(shapely.intersection(discs, region.shape))
+    near = np.linalg.norm(points[None] - corners[:, None], axis=2) <= radius
+    return near.sum(axis=1) >= np.maximum(share * expected, 1)
+
+
+def _own_points(polygon: PlanarPolygon, segments: np.ndarray, scan: PointCloud) -> np.ndarray:
+    """Indices of the points of the polygon's segment that lie inside it."""
+    index = np.flatnonzero(segments == polygon.segment)
+    flat = polygon.plane.to_2d(scan.points[index])
+    return index[shapely.contains_xy(polygon.shape, flat[:, 0], flat[:, 1])]
+
+
+def stray_polygons(polygons: list[PlanarPolygon], segments: np.ndarray, scan: PointCloud) -> list[PlanarPolygon]:
+    """The polygons most of whose own points are outliers (the scan's ``face`` -1), or that hold
+    none: polygons no truth face asked for (issue 3: outliers do not create polygons)."""
+    face = scan.attributes["face"]
+    stray = []
+    for polygon in polygons:
+        own = face[_own_points(polygon, segments, scan)]
+        if len(own) == 0 or np.mean(own < 0) > 0.5:
+            stray.append(polygon)
+    return stray
+
+
 def compare_faces(polygons: list[PlanarPolygon], segments: np.ndarray, scan: PointCloud, truth: PolygonMesh,
-                  min_share: float = 0.01) -> list[FaceReport]:
-    """A report for every truth region holding at least ``min_share`` of the scan's points."""
+                  min_share: float = 0.01, seen_radius: float = 0.02) -> list[FaceReport]:
+    """A report for every truth region holding at least ``min_share`` of the scan's points.
+
+    A true corner counts as seen where the region's points cover its disc of ``seen_radius`` x
+    diagonal at least half as densely as the rest of the region (:func:`seen_corners`); the
+    corner error is over the seen corners only. The default is twice accept_reconstruct's corner
+    tolerance: a disc of 0.01 D holds only two or three points at a corner at the default density,
+    too few to tell a hole from chance.
+    """
     regions, region_of = truth_regions(truth)
     face = scan.attributes["face"]
     point_region = np.where(face >= 0, region_of[np.clip(face, 0, None)], -1)
@@ -110,10 +154,7 @@ def compare_faces(polygons: list[PlanarPolygon], segments: np.ndarray, scan: Poi
     diagonal = truth.diagonal
     assigned: dict[int, list[PlanarPolygon]] = {}
     for polygon in polygons:
-        index = np.flatnonzero(segments == polygon.segment)
-        flat = polygon.plane.to_2d(scan.points[index])
-        inside = index[shapely.contains_xy(polygon.shape, flat[:, 0], flat[:, 1])]
-        votes = point_region[inside]
+        votes = point_region[_own_points(polygon, segments, scan)]
         votes = votes[votes >= 0]
         if len(votes):
             assigned.setdefault(int(np.bincount(votes).argmax()), []).append(polygon)
@@ -123,15 +164,18 @@ def compare_faces(polygons: list[PlanarPolygon], segments: np.ndarray, scan: Poi
             continue
         mine = assigned.get(r, [])
         true_corners = region.corners_3d()
+        seen = seen_corners(region, scan.points[point_region == r], true_corners, seen_radius * diagonal)
         if not mine:
-            reports.append(FaceReport(r, int(counts[r]), 0, np.inf, np.inf, np.inf, 0, len(true_corners)))
+            reports.append(FaceReport(r, int(counts[r]), 0, np.inf, np.inf, np.inf, 0, len(true_corners),
+                                      int((~seen).sum())))
             continue
         best = max(mine, key=lambda p: p.area)
         cosine = abs(float(best.plane.normal @ region.plane.normal))
         centre = region.plane.to_3d(np.asarray(region.shape.centroid.coords))[0]
         offset = abs(float(best.plane.distance(centre[None])[0])) / diagonal
         vertices = best.exterior_3d()
-        gaps = np.linalg.norm(true_corners[:, None] - vertices[None], axis=2).min(axis=1)
+        gaps = np.linalg.norm(true_corners[seen, None] - vertices[None], axis=2).min(axis=1)
         reports.append(FaceReport(r, int(counts[r]), len(mine), float(np.degrees(np.arccos(min(cosine, 1.0)))),
-                                  offset, float(gaps.max() / diagonal), len(best.exterior), len(true_corners)))
+                                  offset, float(gaps.max(initial=0.0) / diagonal), len(best.exterior),
+                                  len(true_corners), int((~seen).sum())))
     return reports

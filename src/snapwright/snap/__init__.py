@@ -102,7 +102,8 @@ def snap_polygons(polygons: list[PlanarPolygon], settings: SnapSettings, *, open
                    "walls_extruded": closed.walls_added, "stray_dropped": int(len(stray)),
                    "holes_filled": len(unmatched), "caps_added": closed.caps_added,
                    "seated_on_faces": closed.seated, "corners_filled": closed.corners_filled,
-                   "spikes_cut": closed.spikes_cut, "closures_joined": closed.joined, "ground_z": closed.ground_z,
+                   "spikes_cut": closed.spikes_cut, "closures_joined": closed.joined,
+                   "creases_closed": closed.creases_closed, "folds_capped": closed.folds_capped, "ground_z": closed.ground_z,
                    "faces": len(closed.mesh.faces), "boundary_edges": boundary,
                    "nonmanifold_edges": nonmanifold, "watertight": boundary == 0 and nonmanifold == 0,
                    "closure": closure, "lod1": closure == "lod1"})

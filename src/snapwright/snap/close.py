@@ -5,11 +5,14 @@ that edge, so the mesh is conforming (no T-junctions) and watertight by its indi
 its geometry. The unscanned bottom is closed by a ground face on the lowest boundary loop.
 Polygons with holes are written as convex pieces over their own vertices. Across an occlusion
 the neighbours decide: a corner folded out past a neighbour's plane is cut back to the crease,
-what stays open is capped, and caps and walls in a bordering polygon's plane become part of it.
+a notch along a crease between two polygons is filled out to the crease, a loop round several
+lost sides of a solid is capped flat piece by flat piece, what stays open is capped, and caps
+and walls in a bordering polygon's plane become part of it.
 """
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
@@ -37,6 +40,8 @@ class ClosedModel:
     corners_filled: int = 0   # corners phase 1 cut off a polygon, given back from an open loop
     spikes_cut: int = 0       # polygon corners folded out past a neighbour's plane, cut back to it
     joined: int = 0           # added walls and caps in a bordering polygon's plane, made part of it
+    creases_closed: int = 0   # open loops between two polygons closed by extending both to their crease
+    folds_capped: int = 0     # open loops that fold into flat pieces (a chimney's lost sides), one cap each
 
 
 def weld_soup(soup: Soup, matches: Matches) -> tuple[np.ndarray, list[list[list[int]]]]:
@@ -121,9 +126,12 @@ def close_mesh(soup: Soup, matches: Matches, open_ground: bool = False, ground_z
             height = float(vertices[:, 2].min())
     closed, walls, grounds = close_down(mesh, loops, float(height), ground_band)
     closed, spikes = cut_folded_spikes(closed, ground_band / 10)
+    closed, creases = close_to_creases(closed, ground_band / 10)
+    closed, folds = cap_folded_loops(closed, ground_band / 10)
     closed, caps, seated, corners = cap_planar_loops(closed, ground_band / 10)
     closed, joined = join_coplanar_closures(closed, JOIN_TOLERANCE * ground_band)
-    return ClosedModel(closed, grounds > 0, float(height), walls, caps, seated, corners, spikes, joined)
+    return ClosedModel(closed, grounds > 0, float(height), walls, caps, seated, corners, spikes, joined, creases,
+                       folds)
 
 
 def _outline_of_one_face(mesh: PolygonMesh, loop: np.ndarray) -> bool:
@@ -163,11 +171,9 @@ def cap_planar_loops(mesh: PolygonMesh, flatness: float) -> tuple[PolygonMesh, i
             corner = (loop[[k + 1 - len(loop), k, k - 1]], owner)
             loop = np.delete(loop, k)
         ring = mesh.vertices[loop]
-        centre = ring.mean(axis=0)
-        normal = np.linalg.svd(ring - centre)[2][-1]
-        flat = (ring - centre) @ np.column_stack(plane_frame(normal))
-        if not shapely.Polygon(flat).is_valid or shapely.Polygon(flat).area <= 0:
+        if not _simple(ring):
             continue
+        normal = np.linalg.svd(ring - ring.mean(axis=0))[2][-1]
         if _outline_of_one_face(mesh, loop):
             continue
         opened = _open_face_under(mesh.vertices, faces, objects, loop, normal, flatness)
@@ -192,6 +198,80 @@ def cap_planar_loops(mesh: PolygonMesh, flatness: float) -> tuple[PolygonMesh, i
         objects.append(f"cap_{caps}")
         caps += 1
     return PolygonMesh(mesh.vertices, faces, groups, objects), caps, seated, corners
+
+
+def cap_folded_loops(mesh: PolygonMesh, flatness: float) -> tuple[PolygonMesh, int]:
+    """Cut every open loop that folds into flat pieces down to its last piece, with a cap per piece
+    cut off, and how many loops were cut; the last piece is left, flat, to :func:`cap_planar_loops`.
+
+    An occlusion can take several sides of a small solid (the two sides of a chimney): the sides
+    phase 1 found meet the roof and each other, and the open loop runs round the lost sides and
+    the chimney's foot, flat piece by flat piece. A piece is a run of at least FOLD_PIECE loop
+    vertices, flat within ``flatness``, a simple polygon and in no plane of the faces along it
+    (that would double one); the longest is cut off by a chord, and so on while what is left is
+    not flat. Loops longer than FOLDED_LOOP_VERTICES are left alone: the search is cubic in their
+    length.
+    """
+    faces, groups, objects = list(mesh.faces), list(mesh.groups), list(mesh.objects)
+    cut_loops = 0
+    for loop in boundary_loops(mesh):
+        rest = [int(v) for v in loop]
+        if not SMALLEST_FOLDED_LOOP <= len(rest) <= FOLDED_LOOP_VERTICES or len(set(rest)) < len(rest) \
+                or _flatness(mesh.vertices[rest]) <= flatness:
+            continue
+        edge_face = _edge_faces(faces)
+        pieces = []
+        while len(rest) >= SMALLEST_FOLDED_LOOP and _flatness(mesh.vertices[rest]) > flatness:
+            cut = _flat_piece(mesh.vertices, faces, edge_face, rest, flatness)
+            if cut is None:
+                break
+            start, end = cut
+            pieces.append([rest[(start + k) % len(rest)] for k in range((end - start) % len(rest) + 1)])
+            rest = [rest[(end + k) % len(rest)] for k in range((start - end) % len(rest) + 1)]
+        if not pieces or _flatness(mesh.vertices[rest]) > flatness or not _simple(mesh.vertices[rest]):
+            continue
+        for k, piece in enumerate(pieces):
+            faces.append(np.asarray(piece[::-1], dtype=np.int64))   # the neighbours use the loop one way
+            groups.append("cap")
+            objects.append(f"fold_{cut_loops}_{k}")
+        cut_loops += 1
+    return PolygonMesh(mesh.vertices, faces, groups, objects), cut_loops
+
+
+def _flat_piece(vertices: np.ndarray, faces: list[np.ndarray], edge_face: dict[tuple[int, int], int],
+                loop: list[int], flatness: float) -> tuple[int, int] | None:
+    """(start, end) of the longest run of the open ``loop`` that is a flat piece (see
+    :func:`cap_folded_loops`) and leaves at least FOLD_PIECE vertices; None if none is."""
+    n = len(loop)
+    for size in range(n - FOLD_PIECE + 2, FOLD_PIECE - 1, -1):   # the rest keeps the run's two ends
+        for start in range(n):
+            run = [loop[(start + k) % n] for k in range(size)]
+            if _is_flat_piece(vertices, faces, edge_face, run, flatness):
+                return start, (start + size - 1) % n
+    return None
+
+
+def _is_flat_piece(vertices: np.ndarray, faces: list[np.ndarray], edge_face: dict[tuple[int, int], int],
+                   run: list[int], flatness: float) -> bool:
+    """Is the run of open-loop vertices (the last back to the first by a chord) flat, simple, and
+    in the plane of no face along its loop edges?"""
+    ring = vertices[run]
+    if _flatness(ring) > flatness or not _simple(ring):
+        return False
+    for a, b in zip(run[:-1], run[1:]):
+        owner = edge_face.get((a, b))
+        if owner is not None:
+            face = vertices[faces[owner]]
+            if np.abs((ring - face.mean(axis=0)) @ newell_normal(face)).max() <= flatness:
+                return False
+    return True
+
+
+def _simple(ring: np.ndarray) -> bool:
+    """Is the (nearly flat) 3D ring a simple polygon of some area in its least-squares plane?"""
+    centred = ring - ring.mean(axis=0)
+    flat = shapely.Polygon(centred @ np.column_stack(plane_frame(np.linalg.svd(centred)[2][-1])))
+    return flat.is_valid and flat.area > 0
 
 
 def cut_folded_spikes(mesh: PolygonMesh, flatness: float) -> tuple[PolygonMesh, int]:
@@ -257,6 +337,102 @@ def _is_ear(vertices: np.ndarray, face: np.ndarray, rest: np.ndarray, triangle: 
     corner = shapely.Polygon(vertices[triangle] @ frame).area
     return (whole.is_valid and without.is_valid and corner > 0
             and abs(whole.area - without.area - corner) <= 1e-6 * whole.area)
+
+
+def close_to_creases(mesh: PolygonMesh, flatness: float) -> tuple[PolygonMesh, int]:
+    """``mesh`` with every open loop that runs in two polygons' planes only closed by extending
+    both polygons to their crease, and how many loops were closed that way.
+
+    An occlusion at a crease (a tree at the eaves) takes a notch out of both faces there; where
+    snapping met the two polygons on their planes' intersection line at both ends of the notch
+    (thesis 5.5), the loop is the two notches: each polygon's part of it, closed by the straight
+    crease between the ends, is the face the occlusion hid. A loop edge of a third polygon counts
+    to the one of the two whose plane holds it (the corner edge a notch reaches at a wall's end).
+    Either new face must lie in its polygon's plane (within ``flatness``), face its way, and not
+    overlap it.
+    """
+    faces, groups, objects = list(mesh.faces), list(mesh.groups), list(mesh.objects)
+    closed = 0
+    for loop in boundary_loops(mesh):
+        if len(loop) < 4 or len(set(loop.tolist())) < len(loop):
+            continue
+        edge_face = _edge_faces(faces)
+        owner = [edge_face.get((int(a), int(b))) for a, b in zip(loop, np.roll(loop, -1))]
+        if None in owner:
+            continue
+        first = {objects[f]: f for f in reversed(owner)}     # a face of each polygon on the loop
+        for pair in itertools.combinations(first.values(), 2):
+            side = _crease_sides(mesh.vertices, faces, objects, loop, owner, pair, flatness)
+            if side is None:
+                continue
+            # the loop turned to start where the first polygon's part begins: two runs, one each
+            start = int(np.flatnonzero(side != np.roll(side, 1))[0])
+            loop, side = np.roll(loop, -start), np.roll(side, -start)
+            split = int(np.flatnonzero(side != side[0])[0])
+            # edges 0..split-1 are one part, with vertices 0..split; the rest the other's
+            parts = [(loop[:split + 1], pair[side[0]]), (np.append(loop[split:], loop[0]), pair[1 - side[0]])]
+            made = [_crease_fill(mesh.vertices, faces, objects, chain, face, flatness) for chain, face in parts]
+            if any(m is None for m in made):
+                continue
+            for fill, (_, face) in zip(made, parts):
+                faces.append(fill)
+                groups.append(groups[face])
+                objects.append(objects[face])
+            closed += 1
+            break
+    return PolygonMesh(mesh.vertices, faces, groups, objects), closed
+
+
+def _crease_sides(vertices: np.ndarray, faces: list[np.ndarray], objects: list[str], loop: np.ndarray,
+                  owner: list[int], pair: tuple[int, int], flatness: float) -> np.ndarray | None:
+    """Per edge of the open ``loop`` (used by the faces ``owner``), 0 or 1: the face of ``pair`` whose
+    polygon owns it or, for another polygon's edge, whose plane holds it; None unless that splits
+    the loop into two runs, one for each."""
+    planes = []
+    for face in pair:
+        ring = vertices[faces[face]]
+        planes.append((newell_normal(ring), ring.mean(axis=0)))
+    names = [objects[face] for face in pair]
+    side = np.full(len(loop), -1)
+    for k, face in enumerate(owner):
+        if objects[face] in names:
+            side[k] = names.index(objects[face])
+            continue
+        ends = vertices[[loop[k], loop[(k + 1) % len(loop)]]]
+        holds = [np.abs((ends - centre) @ normal).max() <= flatness for normal, centre in planes]
+        if sum(holds) == 1:
+            side[k] = holds.index(True)
+    if (side < 0).any() or np.count_nonzero(side != np.roll(side, 1)) != 2:
+        return None
+    return side
+
+
+def _crease_fill(vertices: np.ndarray, faces: list[np.ndarray], objects: list[str], chain: np.ndarray,
+                 owner: int, flatness: float) -> np.ndarray | None:
+    """The face that fills a polygon's part ``chain`` of an open loop (its vertices in loop order,
+    the loop's edges between them used by the polygon of face ``owner``), closed by the straight
+    edge from the chain's end back to its start; None where it is not that polygon's missing piece."""
+    ring = vertices[faces[owner]]
+    normal = newell_normal(ring)       # outward by the face's winding
+    fill = np.asarray(chain[::-1], dtype=np.int64)   # the polygon uses the loop's edges the other way
+    if len(fill) < 3 or np.abs((vertices[fill] - ring.mean(axis=0)) @ normal).max() > flatness:
+        return None
+    frame = np.column_stack(plane_frame(normal))     # counter-clockwise seen from the polygon's side
+    piece = shapely.Polygon(vertices[fill] @ frame)
+    if not piece.is_valid or signed_area(vertices[fill] @ frame) <= 0:
+        return None
+    return fill if _adds_to(vertices, faces, objects, owner, piece, frame) else None
+
+
+def _adds_to(vertices: np.ndarray, faces: list[np.ndarray], objects: list[str], owner: int,
+             piece: shapely.Polygon, frame: np.ndarray) -> bool:
+    """Does ``piece`` (in the plane coordinates ``frame`` gives) add to the polygon of face
+    ``owner``, overlapping its faces by less than 1% of its area? (The faces are made valid first: a
+    face bent out of the plane can fold in projection, and GEOS then fails on the union with a side
+    location conflict.)"""
+    own = shapely.union_all(shapely.make_valid([shapely.Polygon(vertices[f] @ frame)
+                                                for f, o in zip(faces, objects) if o == objects[owner]]))
+    return piece.intersection(own).area < 0.01 * piece.area
 
 
 def join_coplanar_closures(mesh: PolygonMesh, tolerance: float) -> tuple[PolygonMesh, int]:
@@ -325,12 +501,7 @@ def _cut_corner(vertices: np.ndarray, faces: list[np.ndarray], objects: list[str
                 continue
             frame = np.column_stack(plane_frame(normal))
             corner = shapely.Polygon(triangle @ frame)
-            # the polygon's own faces: the corner must add to the polygon, not overlap it (made
-            # valid first: a face bent out of the plane can fold in projection, and GEOS then
-            # fails on the union with a side location conflict)
-            own = shapely.union_all(shapely.make_valid([shapely.Polygon(vertices[f] @ frame)
-                                                        for f, o in zip(faces, objects) if o == objects[owner]]))
-            if corner.area > 0 and corner.intersection(own).area < 0.01 * corner.area:
+            if corner.area > 0 and _adds_to(vertices, faces, objects, owner, corner, frame):
                 return int(k), owner
     return None
 
@@ -373,6 +544,12 @@ def _open_face_under(vertices: np.ndarray, faces: list[np.ndarray], objects: lis
 # A closing face lies in a polygon's plane where its vertices do within this share of r_max: as
 # welding leaves matched vertices after the closing pass (thesis 5.5.2), far below any noise.
 JOIN_TOLERANCE = 1e-5
+# A flat piece of a folded open loop has at least this many vertices (any three are flat), and
+# so does what is left; loops with more vertices than FOLDED_LOOP_VERTICES are not searched (a
+# chimney that lost two sides leaves eight).
+FOLD_PIECE = 4
+SMALLEST_FOLDED_LOOP = 2 * FOLD_PIECE - 2    # a piece and the rest share the chord's two ends
+FOLDED_LOOP_VERTICES = 16
 # Loops smaller than this share of the building's outline area (seen from above) are cracks
 # left between polygons, not the building's open outline: they are left as they are.
 OUTLINE_SHARE = 0.05
