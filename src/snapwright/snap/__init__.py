@@ -17,7 +17,7 @@ from shapely.geometry.polygon import orient
 from snapwright.geometry import closed_by_index, connected_labels, edge_use_counts, newell_normal
 from snapwright.io.mesh import PolygonMesh
 from snapwright.model import PlanarPolygon, Plane
-from snapwright.snap.close import ClosedModel, close_mesh
+from snapwright.snap.close import STRAY_SHARE, ClosedModel, close_mesh
 from snapwright.snap.lod1 import lod1_block
 from snapwright.snap.merge import merge_coplanar
 from snapwright.snap.optimize import Weights
@@ -26,7 +26,6 @@ from snapwright.snap.search import edge_edge_matches
 from snapwright.snap.snapping import SnapSettings, SnapState, snap
 from snapwright.snap.soup import Soup
 
-STRAY_SHARE = 0.05  # a group of connected polygons with less area than this share of the largest is stray
 MERGE_PASSES = 3   # merging can bring further coplanar neighbours into contact; a few passes settle it
 
 __all__ = ["SnapResult", "SnapSettings", "Weights", "snap_polygons", "snap", "Soup"]
@@ -103,7 +102,8 @@ def snap_polygons(polygons: list[PlanarPolygon], settings: SnapSettings, *, open
                    "holes_filled": len(unmatched), "caps_added": closed.caps_added,
                    "seated_on_faces": closed.seated, "corners_filled": closed.corners_filled,
                    "spikes_cut": closed.spikes_cut, "closures_joined": closed.joined,
-                   "creases_closed": closed.creases_closed, "folds_capped": closed.folds_capped, "ground_z": closed.ground_z,
+                   "creases_closed": closed.creases_closed, "folds_capped": closed.folds_capped,
+                   "fragments_dropped": closed.fragments_dropped, "ground_z": closed.ground_z,
                    "faces": len(closed.mesh.faces), "boundary_edges": boundary,
                    "nonmanifold_edges": nonmanifold, "watertight": boundary == 0 and nonmanifold == 0,
                    "closure": closure, "lod1": closure == "lod1"})

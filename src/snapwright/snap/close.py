@@ -6,8 +6,9 @@ its geometry. The unscanned bottom is closed by a ground face on the lowest boun
 Polygons with holes are written as convex pieces over their own vertices. Across an occlusion
 the neighbours decide: a corner folded out past a neighbour's plane is cut back to the crease,
 a notch along a crease between two polygons is filled out to the crease, a loop round several
-lost sides of a solid is capped flat piece by flat piece, what stays open is capped, and caps
-and walls in a bordering polygon's plane become part of it.
+lost sides of a solid is capped flat piece by flat piece, what stays open is capped, caps
+and walls in a bordering polygon's plane become part of it, and a small piece still open that
+shares no vertex with the rest is dropped.
 """
 
 from __future__ import annotations
@@ -21,10 +22,10 @@ from scipy.stats import norm
 
 import shapely
 
-from snapwright.geometry import (connected_labels, convex_pieces, drop_cyclic_repeats, newell_normal, plane_frame,
-                                 signed_area)
+from snapwright.geometry import (connected_labels, convex_pieces, drop_cyclic_repeats, edge_use_counts, newell_normal,
+                                 plane_frame, signed_area)
 from snapwright.io.mesh import PolygonMesh
-from snapwright.snap.extrude import close_down
+from snapwright.snap.extrude import close_down, edge_faces
 from snapwright.snap.search import Matches
 from snapwright.snap.soup import Soup
 
@@ -42,6 +43,7 @@ class ClosedModel:
     joined: int = 0           # added walls and caps in a bordering polygon's plane, made part of it
     creases_closed: int = 0   # open loops between two polygons closed by extending both to their crease
     folds_capped: int = 0     # open loops that fold into flat pieces (a chimney's lost sides), one cap each
+    fragments_dropped: int = 0   # faces of small pieces left open and touching nothing by index
 
 
 def weld_soup(soup: Soup, matches: Matches) -> tuple[np.ndarray, list[list[list[int]]]]:
@@ -130,8 +132,38 @@ def close_mesh(soup: Soup, matches: Matches, open_ground: bool = False, ground_z
     closed, folds = cap_folded_loops(closed, ground_band / 10)
     closed, caps, seated, corners = cap_planar_loops(closed, ground_band / 10)
     closed, joined = join_coplanar_closures(closed, JOIN_TOLERANCE * ground_band)
+    closed, fragments = drop_open_fragments(closed)
     return ClosedModel(closed, grounds > 0, float(height), walls, caps, seated, corners, spikes, joined, creases,
-                       folds)
+                       folds, fragments)
+
+
+def drop_open_fragments(mesh: PolygonMesh) -> tuple[PolygonMesh, int]:
+    """``mesh`` without its open fragments, and how many faces that dropped.
+
+    A fragment is a set of faces that shares no vertex with the rest and has less than
+    STRAY_SHARE of the area of the largest such set. One still open after all the closing is what
+    an occlusion left of a small solid (one side of a chimney and a plane RANSAC fitted across two
+    others, under noise about a sixth of the chimney's width): it touches its roof only where
+    snapping put its corners on the roof's plane, so no loop through both can close it, and it is
+    left out as :func:`snapwright.snap.stray_polygons` leaves out such pieces before welding.
+    """
+    if not mesh.faces:
+        return mesh, 0
+    pairs = np.array([(int(f[0]), int(v)) for f in mesh.faces for v in f[1:]], dtype=np.int64).reshape(-1, 2)
+    part = connected_labels(len(mesh.vertices), pairs)[[int(f[0]) for f in mesh.faces]]
+    area = np.array([_area(mesh.vertices[f]) for f in mesh.faces])
+    totals = np.bincount(part, weights=area)
+    vertex_part = np.full(len(mesh.vertices), -1)
+    for face, label in zip(mesh.faces, part):
+        vertex_part[face] = label
+    # by undirected use: a fragment's faces may disagree in orientation, which no loop follows
+    open_parts = {int(vertex_part[edge[0]]) for edge, uses in edge_use_counts(mesh).items() if uses != 2}
+    drop = {p for p in open_parts if totals[p] < STRAY_SHARE * totals.max()}
+    if not drop:
+        return mesh, 0
+    keep = [k for k, label in enumerate(part) if label not in drop]
+    return (PolygonMesh(mesh.vertices, [mesh.faces[k] for k in keep], [mesh.groups[k] for k in keep],
+                        [mesh.objects[k] for k in keep]), len(mesh.faces) - len(keep))
 
 
 def _outline_of_one_face(mesh: PolygonMesh, loop: np.ndarray) -> bool:
@@ -219,7 +251,7 @@ def cap_folded_loops(mesh: PolygonMesh, flatness: float) -> tuple[PolygonMesh, i
         if not SMALLEST_FOLDED_LOOP <= len(rest) <= FOLDED_LOOP_VERTICES or len(set(rest)) < len(rest) \
                 or _flatness(mesh.vertices[rest]) <= flatness:
             continue
-        edge_face = _edge_faces(faces)
+        edge_face = edge_faces(faces)
         pieces = []
         while len(rest) >= SMALLEST_FOLDED_LOOP and _flatness(mesh.vertices[rest]) > flatness:
             cut = _flat_piece(mesh.vertices, faces, edge_face, rest, flatness)
@@ -299,7 +331,7 @@ def _cut_spikes(vertices: np.ndarray, faces: list[np.ndarray], loop: np.ndarray,
     changed = True
     while changed and len(loop) >= 3:
         changed = False
-        edge_face = _edge_faces(faces)
+        edge_face = edge_faces(faces)
         uses = np.bincount(np.concatenate(faces), minlength=len(vertices))
         owners = {edge_face.get((int(a), int(b))) for a, b in zip(loop, np.roll(loop, -1))} - {None}
         for k in range(len(loop)):
@@ -356,7 +388,7 @@ def close_to_creases(mesh: PolygonMesh, flatness: float) -> tuple[PolygonMesh, i
     for loop in boundary_loops(mesh):
         if len(loop) < 4 or len(set(loop.tolist())) < len(loop):
             continue
-        edge_face = _edge_faces(faces)
+        edge_face = edge_faces(faces)
         owner = [edge_face.get((int(a), int(b))) for a, b in zip(loop, np.roll(loop, -1))]
         if None in owner:
             continue
@@ -445,7 +477,7 @@ def join_coplanar_closures(mesh: PolygonMesh, tolerance: float) -> tuple[Polygon
     a face of its own, since moving the vertices it shares would bend the faces around them.
     """
     objects, groups = list(mesh.objects), list(mesh.groups)
-    edge_face = _edge_faces(mesh.faces)
+    edge_face = edge_faces(mesh.faces)
     joined = 0
     changed = True
     while changed:
@@ -468,10 +500,10 @@ def join_coplanar_closures(mesh: PolygonMesh, tolerance: float) -> tuple[Polygon
     return PolygonMesh(mesh.vertices, list(mesh.faces), groups, objects), joined
 
 
-def _edge_faces(faces: list[np.ndarray]) -> dict[tuple[int, int], int]:
-    """The face that uses each directed edge (a, b)."""
-    return {(a, b): index for index, face in enumerate(faces)
-            for a, b in zip(face.tolist(), np.roll(face, -1).tolist())}
+def _area(ring: np.ndarray) -> float:
+    """The area of a (nearly flat) 3D ring: half the length of its cross-product sum."""
+    centred = ring - ring.mean(axis=0)
+    return float(np.linalg.norm(np.cross(centred, np.roll(centred, -1, axis=0)).sum(axis=0)) / 2)
 
 
 def _flatness(ring: np.ndarray) -> float:
@@ -487,7 +519,7 @@ def _cut_corner(vertices: np.ndarray, faces: list[np.ndarray], objects: list[str
     corner phase 1 cut off that face's polygon. None when no vertex does."""
     if len(loop) < 4:
         return None
-    edge_face = _edge_faces(faces)
+    edge_face = edge_faces(faces)
     rest = [_flatness(vertices[np.delete(loop, k)]) for k in range(len(loop))]
     for k in np.argsort(rest):
         if rest[k] > flatness:
@@ -541,6 +573,9 @@ def _open_face_under(vertices: np.ndarray, faces: list[np.ndarray], objects: lis
     return None
 
 
+# A piece with less area than this share of the largest is stray (snap.stray_polygons) or, left open
+# after closing, a fragment (drop_open_fragments).
+STRAY_SHARE = 0.05
 # A closing face lies in a polygon's plane where its vertices do within this share of r_max: as
 # welding leaves matched vertices after the closing pass (thesis 5.5.2), far below any noise.
 JOIN_TOLERANCE = 1e-5
