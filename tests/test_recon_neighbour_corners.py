@@ -89,7 +89,7 @@ def _corners(ring: np.ndarray) -> int:
     return len(shapely.Polygon(ring).simplify(1e-3).exterior.coords) - 1
 
 
-def test_the_dormer_house_closes_without_caps_and_with_the_truths_polygons():
+def test_the_dormer_house_closes_without_planes_of_its_own_caps_and_with_the_truths_polygons():
     """accept_snap's scan of the dormer house, seed 0. Straightened at d_max 0.55 m, the front
     roof's hole lost the dormer's two 1.1 m valleys (4 of its 6 corners): the snap closed what was
     left open by caps, planes of their own (21/18 polygons, max 0.023 of the diagonal). (Seed 1,
@@ -107,5 +107,7 @@ def test_the_dormer_house_closes_without_caps_and_with_the_truths_polygons():
         nearest = min(true_holes, key=lambda hole: np.linalg.norm(hole[0] - centre))
         assert corners == nearest[1]
     assert result.snapping["watertight"] and closed_by_index(result.mesh)
-    assert result.snapping["caps_added"] == 0
+    # a cap may fill a corner straightening cut off, as part of the polygon whose plane it lies in
+    # (snap.close.join_coplanar_closures), never as a plane of its own
+    assert not [name for name in result.mesh.objects if name.startswith("cap")]
     assert len(set(result.mesh.objects)) == len(regions)

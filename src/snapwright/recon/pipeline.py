@@ -29,6 +29,7 @@ from snapwright.recon.edges import refine_edges
 from snapwright.recon.neighbour_corners import NeighbourLines
 from snapwright.recon.normals import estimate_normals
 from snapwright.recon.planes import claimed_noise
+from snapwright.recon.regularize import regularize_planes
 from snapwright.recon.ransac import RansacSettings, segment_planes
 from snapwright.recon.straighten import StraightenSettings, straighten_ring
 from snapwright.recon.protrusions import model_protrusions, plate_pieces, thin_plates
@@ -66,6 +67,7 @@ class ReconstructParams:
     open_ground: bool = False               # True: leave the unscanned bottom open
     openings: bool = True                   # False: leave recessed windows and doors (recon.recesses) and
                                             # protrusions (recon.protrusions: thin plates stay in the soup) out
+    regularize: bool = True                 # False: every segment keeps its own fit (recon.regularize)
 
     HELP = {
         "normal_neighbours": "neighbours for PCA normals (used when the cloud has none)",
@@ -203,6 +205,11 @@ def _reconstruct(cloud: PointCloud, debug_dir, progress, **params) -> Reconstruc
     members = np.split(order, np.searchsorted(labels[order], np.arange(len(fitted) + 1)))[1:-1]
     planes = [Plane(*_outward(normal, offset, normals[index], points[index], centre))
               for index, (normal, offset) in zip(members, fitted)]
+    if settings.regularize:
+        # small faces take the building's relations their normals allow; the snap starts from and
+        # is held near these planes
+        planes = regularize_planes(planes, members, points).planes
+        lap("regularization")
 
     straighten = StraightenSettings(resolved["d_max"], settings.sigma_degrees, settings.lam, settings.mu)
     polygons: list[PlanarPolygon] = []

@@ -1,0 +1,246 @@
+"""Plane regularization: segments whose normals agree with a relation of the building, within their
+own uncertainty, take that relation exactly (issues 3 and 4: the small faces of the dormer house).
+
+A least-squares plane through n points of noise sigma spread over an in-plane scatter matrix S has
+a normal whose covariance, in the plane's frame (u, v), is about sigma^2 S^-1. A large face fixes its
+normal to hundredths of a degree, a chimney's side to a few degrees: no per-face fit does better, but
+the relations between faces do (in the spirit of Verdie, Lafarge and Alliez 2015 and of CGAL's
+shape regularization; thesis chapter 5's orthogonality terms E_perp pull the same way during
+snapping, with a small weight and only between adjacent polygons).
+
+The relations come from the building itself:
+
+* the vertical (z): horizontal faces, and walls (normals perpendicular to it);
+* wall frames: the azimuths of the walls, modulo a right angle, averaged by their information over
+  those that agree; walls take a frame's exact normal, sloped faces its azimuth;
+* roof pitches: the slopes of the sloped faces (a gable's sides mirrored about the vertical share
+  one), averaged alike; a sloped face along a frame takes one exactly.
+
+A segment takes the most constraining relation that its own normal passes: a chi-square test of the
+normal's departure under its covariance (CONFIDENCE), and an absolute cap (CAP_DEGREES) for what
+the noise model does not cover. Large faces then barely move and small ones move a lot; a face
+that is really off (a wall a few degrees out of square with many points) fails the test and keeps
+its fit. The offset is then refitted with the normal held: the plane turns about the projection of
+its points' centroid, the least-squares offset for the points the fit used.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import stats
+
+from snapwright.errors import SnapwrightError
+from snapwright.model import Plane
+from snapwright.recon.planes import median_deviation
+
+CONFIDENCE = 0.9973   # the chi-square test's level: three standard deviations of a normal variable
+CAP_DEGREES = 8.0     # no relation turns a normal further, however uncertain it is (a chimney top of a
+                      # hundred points fit 5.7 degrees off level on the dormer house, two of its deviations)
+SEED_DEGREES = 0.2    # a wall sets a frame when it fixes its azimuth to this standard deviation
+UP = np.array([0.0, 0.0, 1.0])
+FRAME_TILT = 1e-7     # radians a levelled face keeps off the vertical, so its 2D frame stays its fit's
+
+
+@dataclass(frozen=True)
+class Regularization:
+    planes: list[Plane]          # one per segment, regularized where a relation passed
+    relations: list[str | None]  # the relation each segment took ("horizontal", "frame wall",
+                                 # "vertical", "frame pitch", "frame azimuth"); None: its own fit
+
+
+@dataclass(frozen=True)
+class _Face:
+    """One segment's plane with the information (inverse covariance) of its normal."""
+
+    plane: Plane
+    centre: np.ndarray       # the points' centroid projected onto the plane
+    information: np.ndarray  # (2, 2) in the frame (u, v): S / sigma^2
+
+    def tangent(self, direction: np.ndarray) -> np.ndarray:
+        return np.array([direction @ self.plane.u, direction @ self.plane.v])
+
+    def angle_information(self, direction: np.ndarray) -> float:
+        """Information of the normal's turn towards the in-plane ``direction`` (1 / its variance)."""
+        g = self.tangent(direction)
+        return float(g @ self.information @ g)
+
+    def full_test(self, normal: np.ndarray) -> tuple[float, np.ndarray]:
+        """(chi-square with 2 degrees of freedom, the normal turned the plane's way) of ``normal``."""
+        normal = normal if normal @ self.plane.normal >= 0 else -normal
+        e = self.tangent(normal)
+        return float(e @ self.information @ e), normal
+
+    def perpendicular_test(self, axis: np.ndarray) -> tuple[float, np.ndarray] | None:
+        """(chi-square with 1 degree of freedom, the most likely normal perpendicular to ``axis``).
+
+        To first order the normal n + e_u u + e_v v meets axis . n' = 0 along a line in (e_u, e_v);
+        the point of that line nearest under the information is the likeliest normal.
+        """
+        g = self.tangent(axis)
+        covariance = np.linalg.pinv(self.information)
+        spread = float(g @ covariance @ g)
+        if spread <= 0 or g @ g < 1e-12:
+            return None    # the normal is (nearly) along the axis: no turn makes them perpendicular
+        miss = float(axis @ self.plane.normal)
+        step = -miss * (covariance @ g) / spread
+        normal = self.plane.normal + step[0] * self.plane.u + step[1] * self.plane.v
+        normal -= (normal @ axis) * axis          # the first-order step, made exact
+        return miss ** 2 / spread, normal / np.linalg.norm(normal)
+
+
+def regularize_planes(planes: list[Plane], members: list[np.ndarray], points: np.ndarray) -> Regularization:
+    """``planes`` (one per segment, ``members[k]`` the indices of its points in ``points``), each
+    replaced by the plane of the most constraining relation its normal passes."""
+    if len(planes) != len(members):
+        raise SnapwrightError(f"{len(planes)} planes but {len(members)} members lists", "regularize_planes")
+    if any(len(index) < 3 for index in members):
+        raise SnapwrightError("every segment needs at least 3 points", "regularize_planes")
+    faces = [_face(plane, points[index]) for plane, index in zip(planes, members)]
+    cap = np.radians(CAP_DEGREES)
+    limits = {dof: stats.chi2.ppf(CONFIDENCE, dof) for dof in (1, 2)}
+    frames = _wall_frames(faces, cap, limits[1])
+    pitches = _pitches(faces, cap, limits[1])
+    regular, relations = [], []
+    for k, face in enumerate(faces):
+        best = None   # (degrees of freedom, chi-square, normal, relation)
+        for dof, relation, test in _candidates(face, frames, pitches.get(k)):
+            if test is None:
+                continue
+            chi2, normal = test
+            if chi2 > limits[dof] or normal @ face.plane.normal < np.cos(cap):
+                continue
+            if best is None or (dof, -chi2) > (best[0], -best[1]):
+                best = (dof, chi2, normal, relation)
+        if best is None:
+            regular.append(face.plane)
+            relations.append(None)
+        else:
+            normal = _level_in_frame(best[2], face.plane) if best[3] == "horizontal" else best[2]
+            regular.append(Plane(normal, float(normal @ face.centre)))
+            relations.append(best[3])
+    return Regularization(regular, relations)
+
+
+def _level_in_frame(normal: np.ndarray, fitted: Plane) -> np.ndarray:
+    """The vertical ``normal`` kept FRAME_TILT off the vertical along ``fitted``'s own tilt.
+
+    A plane's 2D frame (geometry.plane_frame) has u across its tilt, and along x only when it is
+    exactly level: levelled exactly, a near-level face gets a frame turned by an arbitrary angle,
+    and its outline, extracted in that frame, does not come out the same (city3d building_39: one
+    26-point roof levelled by 0.12 degrees turned a model of 33 polygons into one of 27, points to
+    model 0.0114 D into 0.0194 D). The tilt left is far below any tolerance downstream.
+    """
+    tilt = _horizontal(fitted.normal)
+    if not tilt.any():
+        return normal      # the fit is level already: its frame is the level one
+    kept = normal + FRAME_TILT * np.sign(normal[2]) * tilt
+    return kept / np.linalg.norm(kept)
+
+
+def _face(plane: Plane, points: np.ndarray) -> _Face:
+    centroid = points.mean(axis=0)
+    centre = centroid - plane.distance(centroid[None])[0] * plane.normal
+    local = plane.to_2d(points) - plane.to_2d(centroid[None])
+    sigma = 1.4826 * median_deviation(plane.distance(points))
+    # rounding floor: a noise-free face is certain, not infinitely so
+    sigma = max(sigma, 1e-9 * float(np.ptp(points, axis=0).max()), 1e-300)
+    return _Face(plane, centre, local.T @ local / sigma ** 2)
+
+
+def _horizontal(direction: np.ndarray) -> np.ndarray:
+    """The unit horizontal direction of ``direction`` (zero where it is vertical)."""
+    flat = np.array([direction[0], direction[1], 0.0])
+    length = np.linalg.norm(flat)
+    return flat / length if length > 1e-12 else flat
+
+
+def _azimuth(direction: np.ndarray) -> float:
+    return float(np.arctan2(direction[1], direction[0]))
+
+
+def _wall_frames(faces: list[_Face], cap: float, limit: float) -> list[float]:
+    """Azimuths (modulo 90 degrees) of the frames the well-determined walls make.
+
+    Only walls that fix their azimuth within SEED_DEGREES make frames: small faces can share a
+    bias that pooling does not average out (on the dormer house, seed 1, the chimney's three
+    scanned sides fit 2.2 to 2.6 degrees turned the same way), and a building's small walls are
+    far more often aligned with its frame than not.
+    """
+    walls = []
+    for face in faces:
+        normal = face.plane.normal
+        if abs(normal[2]) < np.sin(cap):
+            # the normal turns in azimuth towards the horizontal direction in the plane
+            information = face.angle_information(np.cross(UP, _horizontal(normal)))
+            if information >= 1 / np.radians(SEED_DEGREES) ** 2:
+                walls.append((information, _azimuth(normal)))
+    means, _ = _clusters(walls, np.pi / 2, cap, limit)
+    return list(means)
+
+
+def _pitches(faces: list[_Face], cap: float, limit: float) -> dict[int, float]:
+    """The slope (the normal's angle from the vertical) each sloped face shares with the faces whose
+    slopes agree with it, by face index; faces whose slope agrees with no other's are left out."""
+    sloped, index = [], []
+    for k, face in enumerate(faces):
+        normal = face.plane.normal
+        slope = float(np.arccos(min(abs(normal[2]), 1.0)))
+        if cap < slope < np.pi / 2 - cap:
+            # the slope changes along the plane's fall line
+            fall = UP - (UP @ normal) * normal
+            sloped.append((face.angle_information(fall / np.linalg.norm(fall)), slope))
+            index.append(k)
+    means, cluster = _clusters(sloped, None, cap, limit)
+    shared = np.bincount(cluster, minlength=len(means)) > 1   # a face alone shares its slope with none
+    return {k: float(means[c]) for k, c in zip(index, cluster) if shared[c]}
+
+
+def _clusters(weighted: list[tuple[float, float]], period: float | None, cap: float,
+              limit: float) -> tuple[np.ndarray, np.ndarray]:
+    """(information-weighted mean angle per cluster, cluster per item) of (information, angle) items.
+
+    Agglomerative: the two clusters whose means agree best merge, as long as their difference,
+    under the variance of both means, passes the chi-square ``limit`` (1 degree of freedom) and the
+    ``cap``. Two poorly known faces that agree (a dormer's two roof sides) pool their information
+    first, and then tell a slightly different pitch of the main roof apart better than either would.
+    Angles are taken modulo ``period`` where one is given.
+    """
+    weights = np.array([max(w, 1e-300) for w, _ in weighted])
+    means = np.array([a for _, a in weighted])
+    cluster = np.arange(len(weighted))
+    while len(means) > 1:
+        gap = means[None, :] - means[:, None]
+        if period is not None:
+            gap = (gap + period / 2) % period - period / 2
+        chi2 = gap ** 2 / (1 / weights[:, None] + 1 / weights[None, :])
+        chi2[(np.abs(gap) > cap) | np.eye(len(means), dtype=bool)] = np.inf
+        i, j = np.unravel_index(np.argmin(chi2), chi2.shape)
+        if chi2[i, j] > limit:
+            break
+        total = weights[i] + weights[j]
+        means[i] += gap[i, j] * weights[j] / total   # j's mean unwrapped next to i's
+        weights[i] = total
+        means, weights = np.delete(means, j), np.delete(weights, j)
+        cluster[cluster == j] = i
+        cluster[cluster > j] -= 1
+    return means, cluster
+
+
+def _candidates(face: _Face, frames: list[float], pitch: float | None):
+    """(degrees of freedom, relation, test) of every relation that may hold for ``face``; ``pitch``
+    is the slope its cluster of sloped faces shares (None: not sloped)."""
+    normal = face.plane.normal
+    yield 2, "horizontal", face.full_test(UP)
+    yield 1, "vertical", face.perpendicular_test(UP)
+    heading = _azimuth(_horizontal(normal))
+    rise = 1.0 if normal[2] >= 0 else -1.0
+    for frame in frames:
+        # the frame's axis nearest the face's heading
+        azimuth = frame + np.pi / 2 * np.round((heading - frame) / (np.pi / 2))
+        along = np.array([np.cos(azimuth), np.sin(azimuth), 0.0])
+        yield 2, "frame wall", face.full_test(along)
+        yield 1, "frame azimuth", face.perpendicular_test(np.cross(UP, along))
+        if pitch is not None:
+            yield 2, "frame pitch", face.full_test(np.sin(pitch) * along + rise * np.cos(pitch) * UP)
