@@ -138,10 +138,12 @@ def test_small_faces_on_balcony_plates_leave_the_house_closed():
 def test_a_house_that_closes_without_its_small_faces_is_not_left_open_for_them():
     """The balconies block scanned without normals (PCA normals are unoriented, so no thin plate is
     found and nothing takes the slabs' small faces out of the snap; the 1-million-point benchmark's
-    scan at 60k points): with its small face the soup does not close, without it it does, and the
-    model is the closed one."""
+    scan at 60k points): the slab faces, left open as pieces touching nothing, are dropped (by the
+    closing, snap.close.drop_open_fragments, or else by snapping again without the small faces),
+    and the model is closed with its openings (open, 8 polygons, when they stayed in)."""
     truth = make_building("balconies", 3)
     scan = simulate_scan(truth, ScanSettings(density=60, noise=0.002, scanners="all", seed=3, normals=False))
     result = reconstruct(scan)
-    assert result.snapping["small_faces_dropped"] >= 1
+    assert result.snapping.get("small_faces_dropped", 0) + result.snapping["fragments_dropped"] >= 1
     assert result.snapping["watertight"] and closed_by_index(result.mesh)
+    assert result.snapping["openings"]["modeled"] >= 40

@@ -22,6 +22,7 @@ export interface TestHook {
   tool(): string;
   /** The point cloud: total, budget, loaded and drawn counts, moving, loading. */
   cloud(): CloudState;
+  cloudVisible(): boolean;          // whether the cloud's points are drawn
   /** Turn the camera `radians` about the vertical through its target, as an orbit drag does. */
   orbit(radians: number): void;
   /** The centre of a segment's loaded points, in world coordinates (undefined: none loaded). */
@@ -72,6 +73,7 @@ export function installTestHook(started: Promise<Editor>): void {
     clientOfPixel: (pixel) => need().shotView.clientOf(pixel),
     photoSketch: () => need().photoSketch.state,
     cloud: () => need().viewport.cloud.state(),
+    cloudVisible: () => need().viewport.cloud.points.visible,
     segmentCenter: (segment) => {
       const { viewport } = need();
       return viewport.cloud.centroidOf(segment)?.add(viewport.origin).toArray();

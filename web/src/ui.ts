@@ -41,8 +41,13 @@ export function mountToolbar({ store, viewport, planeView, tools, help, openClou
   void store.api.settings().then((settings) => (snapping.checked = settings.snapping));
   const coloring = h(
     "select",
-    { "aria-label": "cloud colouring", change: () => { viewport.cloud.color(coloring.value as CloudColoring); viewport.requestRender(); } },
-    ...["segment", "rgb", "height"].map((name) => h("option", { value: name }, `cloud: ${name}`)),
+    { "aria-label": "cloud colouring", change: () => {
+      // hidden: the faces alone (points on a face show through it: its depth is offset behind them)
+      viewport.cloud.points.visible = coloring.value !== "hidden";
+      if (coloring.value !== "hidden") viewport.cloud.color(coloring.value as CloudColoring);
+      viewport.requestRender();
+    } },
+    ...["segment", "rgb", "height", "hidden"].map((name) => h("option", { value: name }, `cloud: ${name}`)),
   );
   const budget = h(
     "select",

@@ -108,6 +108,11 @@ async function main() {
     await idle();
     await screenshot(page, "1-loaded");
     const gpuBaseline = await texturing("gpuTextures");
+    // the faces alone: the cloud's points on the wall show through it and would speckle the colours sampled
+    await page.selectOption('select[aria-label="cloud colouring"]', "hidden");
+    if (await page.evaluate(() => window.__snapwright.cloudVisible())) {
+      throw new Error("the cloud is still drawn after choosing cloud: hidden");
+    }
 
     // select the facade polygon in the outliner and look at it head-on (plane view)
     await page.locator(`#outliner li[data-polygon="${task.polygon}"] > span`).click();

@@ -49,14 +49,8 @@ def snap_polygons(polygons: list[PlanarPolygon], settings: SnapSettings, *, open
     soup = Soup.from_polygons(polygons)
     evidence = {"points": points, "point_segments": point_segments}
     state = snap(soup, settings, **evidence)
-    merged = 0
-    for _ in range(MERGE_PASSES):
-        merged_polygons, count = merge_coplanar(soup, state.matches, coplanar_tolerance or settings.r_max / 4,
-                                                seam=settings.r_max / 8, min_hole=settings.r_max)
-        if not count:
-            break
-        merged += count
-        soup, state = _snap_again(merged_polygons, settings, state, evidence)
+    tolerance = coplanar_tolerance or settings.r_max / 4
+    soup, state, merged = _merge_coplanar(soup, state, settings, evidence, tolerance)
     unmatched = unmatched_holes(soup, state.matches)
     if unmatched:
         # a hole whose rim meets no other polygon along an edge is a gap in the scan (an occluded
@@ -67,6 +61,9 @@ def snap_polygons(polygons: list[PlanarPolygon], settings: SnapSettings, *, open
         for polygon, hole in sorted(unmatched, reverse=True):
             del polygons_now[polygon].holes[hole]
         soup, state = _snap_again(polygons_now, settings, state, evidence)
+        # a piece that lay in the hole now lies on the filled face (a pane pulled onto its wall)
+        soup, state, count = _merge_coplanar(soup, state, settings, evidence, tolerance)
+        merged += count
     stray = stray_polygons(soup, state.matches)
     if len(stray):
         # pieces that touch nothing and are small beside the building (a chimney fragment, a patch
@@ -108,6 +105,21 @@ def snap_polygons(polygons: list[PlanarPolygon], settings: SnapSettings, *, open
                    "nonmanifold_edges": nonmanifold, "watertight": boundary == 0 and nonmanifold == 0,
                    "closure": closure, "lod1": closure == "lod1"})
     return SnapResult(model_polygons(closed.mesh, soup), closed.mesh, state, report, soup)
+
+
+def _merge_coplanar(soup: Soup, state: SnapState, settings: SnapSettings, evidence: dict,
+                    tolerance: float) -> tuple[Soup, SnapState, int]:
+    """Coplanar neighbours merged (snap.merge) and the soup snapped again, until none are left or
+    MERGE_PASSES; also how many merged."""
+    merged = 0
+    for _ in range(MERGE_PASSES):
+        merged_polygons, count = merge_coplanar(soup, state.matches, tolerance, seam=settings.r_max / 8,
+                                                min_hole=settings.r_max)
+        if not count:
+            break
+        merged += count
+        soup, state = _snap_again(merged_polygons, settings, state, evidence)
+    return soup, state, merged
 
 
 def _snap_again(polygons: list[PlanarPolygon], settings: SnapSettings, before: SnapState,
