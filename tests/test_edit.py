@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import shapely
 
 from snapwright.errors import SnapwrightError
 from snapwright.geometry import edge_use_counts
@@ -433,4 +434,24 @@ def test_the_editor_outlines_a_segment_as_reconstruct_does(tmp_path):
         refitted += any(len(a.exterior) != len(m.exterior) or not np.allclose(a.exterior, m.exterior)
                         for a, m in zip(alone, made))
     assert refitted >= 1
+    project.close()
+
+
+def test_the_mesh_of_a_model_with_collapsed_slivers_leaves_them_out(tmp_path):
+    """The gable house from its photo network's sparse points (with occluders): the ground's points
+    make a flat polygon at ground height whose walls extruded down have no height; welded, their
+    rings collapse to edges. The mesh (drawn, exported) leaves them out instead of failing."""
+    from snapwright.io.networks import read_network
+    from snapwright.synth.photos import PhotoSettings, synthesize_network
+
+    synthesize_network("gable", PhotoSettings(photos=10, width=480, height=360, occluders=6), tmp_path / "net")
+    network = read_network(tmp_path / "net")
+    project = Project.create(tmp_path / "photos.snapwright", PointCloud(network.points.copy()))
+    mesh = project.mesh()
+    assert all(len(face) >= 3 for face in mesh.faces)
+    drawn = {int(name.split("_")[1]) for name in mesh.objects}
+    left_out = set(project.model.polygons) - drawn
+    assert left_out, "the model has no collapsed sliver: the test no longer covers the case"
+    for pid in left_out:   # each has no area
+        assert shapely.Polygon(project.model.polygons[pid]["outer"]).area < 1e-4
     project.close()

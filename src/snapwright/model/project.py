@@ -290,11 +290,16 @@ class Project:
         for index, pid in enumerate(view.ids):
             record = self.model.polygons[pid]
             plane = self.model.plane(record["plane"])
-            flat = [plane.to_2d(welded[r]) for r in rings[index]]
+            # welding may collapse a sliver's ring to an edge (two of its corners matched to one
+            # vertex): it has no area to draw or export
+            own = [r for r in rings[index] if len(r) >= 3]
+            if not own or len(rings[index][0]) < 3:
+                continue
+            flat = [plane.to_2d(welded[r]) for r in own]
             ends = np.cumsum([len(r) for r in flat]).tolist()
-            ids = np.concatenate([np.asarray(r) for r in rings[index]])
+            ids = np.concatenate([np.asarray(r) for r in own])
             pieces = [ids[piece] for piece in convex_pieces(np.concatenate(flat), ends)] if len(flat) > 1 \
-                else [np.asarray(rings[index][0])]
+                else [np.asarray(own[0])]
             for piece in pieces:
                 faces.append(piece)
                 groups.append(record["label"] or "unlabelled")
