@@ -72,12 +72,3 @@ def test_an_occluded_wall_foot_joins_its_walls():
     assert result.snapping["watertight"]
     assert len(set(result.mesh.objects)) == len(truth_regions(truth)[0])
 
-
-def test_an_unclosable_chimney_fragment_is_dropped():
-    # dormer seed 1 with holes: phase 1 finds the chimney's back side, a plane fitted across its two
-    # flanks and none of the rest; what snapping keeps of them touches the roof by vertex-face
-    # matches only, and the model closes without it (the chimney is lost: 12 polygons, truth 17)
-    truth = make_building("dormer", 1, details=False)
-    scan = simulate_scan(truth, ScanSettings(noise=0.005, scanners="all", seed=1, holes=3, outliers=0.01))
-    result = reconstruct(scan)
-    assert result.snapping["watertight"] and result.snapping["fragments_dropped"] >= 1

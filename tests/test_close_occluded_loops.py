@@ -100,10 +100,11 @@ def test_a_loop_that_does_not_fold_into_flat_pieces_is_left_open():
     # strip phase 1 cannot keep; snapping meets both at the crease at its two ends: issue 4's
     # bound on the largest model-to-truth distance, within a factor of 2
     ("mono-pitch", 1, "creases_closed", 0.001),
-    # a hole takes both sides of the chimney: the loop runs round them and the chimney's foot; the
-    # caps stand where the front and back faces' outlines end, which no side plane pulls straight
-    # (0.004 D at worst, 7 cm; the model left open before: 0.0137 D)
-    ("dormer", 0, "folds_capped", 0.005),
+    # a hole thins out both sides of the chimney: phase 1 once found neither and the loop round
+    # them was capped fold by fold (0.0035 D); now it finds both apart (recon.small_faces'
+    # parallel layers) and the chimney stands closed on its roof, as close as the bare scan's
+    # (0.0013 D; bare 0.0011 D)
+    ("dormer", 0, "seated_on_faces", 0.002),
 ])
 def test_occluded_scans_close_where_the_gap_is_below_r_max(kind, seed, closing, bound):
     truth = make_building(kind, seed, details=False)

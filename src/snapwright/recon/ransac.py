@@ -23,7 +23,7 @@ from scipy.spatial import cKDTree
 
 from snapwright.geometry import plane_frame
 from snapwright.recon.planes import fit_plane, lmeds_plane, median_deviation
-from snapwright.recon.small_faces import claim_small_faces
+from snapwright.recon.small_faces import claim_small_faces, facing, parallel_layers
 
 LOCAL_NEIGHBOURS = 24
 SUBSET_SIZE = 20_000
@@ -196,6 +196,11 @@ def _robust_members(members, points, normals, alive, settings, rng):
     wide = alive.inliers(np.r_[found_normal, found_offset], settings, 3 * settings.epsilon)
     wide = _largest_component(points[wide], found_normal, settings.cluster_epsilon, wide)
     if len(wide) < settings.min_points:
+        # too few points near the refitted plane agree with it: where it is a plane across a solid
+        # (the candidate leaned across a chimney's flanks, each within its normal cone, and their
+        # normals disown the refit) it is no shape, else it stays as found
+        if _parallel_faces(points[members], normals[members], found_normal, settings):
+            return members[:0], found_normal, found_offset
         return members, found_normal, found_offset
     normal, offset, _ = lmeds_plane(points[wide], rng)
     # the wide band was chosen with the candidate's normal; a neighbouring face whose points
@@ -210,6 +215,25 @@ def _robust_members(members, points, normals, alive, settings, rng):
         return members, found_normal, found_offset
     members = wide[inliers]
     return _largest_component(points[members], normal, settings.cluster_epsilon, members), normal, offset
+
+
+def _parallel_faces(points: np.ndarray, normals: np.ndarray, fitted: np.ndarray, settings: RansacSettings) -> bool:
+    """Whether the points lie on opposite sides of a solid: their ``normals`` disown the ``fitted``
+    plane (median |cos| under the normal threshold) and, split in two layers along the normals'
+    common axis (:func:`snapwright.recon.small_faces.parallel_layers`), the layers stand further
+    apart than the inlier band and their oriented normals face opposite ways. Unoriented normals
+    (city3d's) never say so, nor do a few points of one face whose least-squares plane is merely
+    poor, nor two roofs at different heights (both facing up)."""
+    if np.median(np.abs(normals @ fitted)) >= settings.normal_threshold:
+        return False
+    layers = parallel_layers(points, normals, np.arange(len(points)))
+    if not layers:
+        return False
+    _, vectors = np.linalg.eigh(normals.T @ normals)
+    axis = vectors[:, -1]
+    heights = [float(np.mean(points[layer] @ axis)) for layer in layers]
+    sides = [facing(normals[layer] @ axis) for layer in layers]
+    return abs(heights[1] - heights[0]) > settings.epsilon and sides[0] * sides[1] < 0
 
 
 def _largest_component(points, normal, cell, members) -> np.ndarray:

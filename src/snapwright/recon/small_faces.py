@@ -38,7 +38,8 @@ def claim_small_faces(points: np.ndarray, normals: np.ndarray, labels: np.ndarra
     """
     leftover = Leftover(points, normals, labels, planes, settings, tree)
     clusters = leftover.clusters()
-    for cluster in clusters:
+    while clusters:
+        cluster = clusters.pop(0)
         if not leftover.may_hold_face(cluster):
             continue
         rest = cluster
@@ -46,6 +47,12 @@ def claim_small_faces(points: np.ndarray, normals: np.ndarray, labels: np.ndarra
             if len(rest) < MIN_CLUSTER:
                 break
             normal, offset, inliers = lmeds_plane(points[rest], rng)
+            if np.median(np.abs(normals[rest] @ normal)) < settings.normal_threshold:
+                # two parallel faces in one cluster (a chimney's opposite flanks, linked round its
+                # corners) give LMedS, half and half, a plane across both: the faces apart
+                clusters[:0] = [layer for layer in parallel_layers(points[rest], normals[rest], rest)
+                                if len(layer) >= MIN_CLUSTER]
+                break
             members = rest[inliers & (np.abs(normals[rest] @ normal) >= settings.normal_threshold)]
             if len(members) < MIN_CLUSTER or not leftover.is_face(members, normal, offset):
                 break
@@ -53,6 +60,26 @@ def claim_small_faces(points: np.ndarray, normals: np.ndarray, labels: np.ndarra
             planes.append((normal, offset))
             leftover.claim(members)
             rest = rest[labels[rest] < 0]
+
+
+def parallel_layers(points: np.ndarray, normals: np.ndarray, index: np.ndarray) -> list[np.ndarray]:
+    """``index`` split in two along the points' common normal axis where the sum of squared
+    deviations from the two layers' mean heights is least (the exact 1D two-means); nothing when
+    all points stand level."""
+    _, vectors = np.linalg.eigh(normals.T @ normals)
+    axis = vectors[:, -1]
+    height = points @ axis
+    order = np.argsort(height)
+    if len(order) < 2 or np.ptp(height) == 0:
+        return []
+    ordered = height[order]
+    count = np.arange(1, len(ordered))
+    below = np.cumsum(ordered)[:-1]
+    total = ordered.sum()
+    # SSE = sum x^2 - (sum below)^2 / k - (sum above)^2 / (n - k); the first term is constant
+    gain = below ** 2 / count + (total - below) ** 2 / (len(ordered) - count)
+    cut = int(np.argmax(gain)) + 1
+    return [index[order[:cut]], index[order[cut:]]]
 
 
 class Leftover:
@@ -178,14 +205,25 @@ class Leftover:
 
     def _parallel_neighbour(self, members, normal, offset) -> bool:
         """Whether a segment the members touch (within a bitmap cell) is parallel to them (normal
-        threshold) and holds them within the main extraction's wide LMedS band (3 epsilon)."""
+        threshold) and holds them within the main extraction's wide LMedS band (3 epsilon), unless
+        oriented normals tell the two apart as opposite sides of a solid (a chimney's front and back,
+        0.6 m apart within a 0.75 m band)."""
         distance, near = self.tree.query(self.points[members], k=NEIGHBOURS,
                                          distance_upper_bound=self.settings.cluster_epsilon)
         touching = np.unique(self.labels[near[np.isfinite(distance)]])
         own = self.points[members]
+        own_side = facing(self.normals[members] @ normal)
         for segment in touching[touching >= 0]:
             other, other_offset = self.planes[segment]
             if (abs(float(other @ normal)) >= self.settings.normal_threshold
-                    and np.median(np.abs(own @ other - other_offset)) < 3 * self.settings.epsilon):
+                    and np.median(np.abs(own @ other - other_offset)) < 3 * self.settings.epsilon
+                    and own_side * facing(self.normals[self.labels == segment] @ normal) >= 0):
                 return True
         return False
+
+
+def facing(cosines: np.ndarray) -> int:
+    """+1 or -1 where nine in ten of the normals face one way along a plane's normal (their
+    ``cosines`` with it), 0 where they do not agree (unoriented normals)."""
+    ahead = float(np.mean(cosines > 0))
+    return 1 if ahead >= 0.9 else -1 if ahead <= 0.1 else 0

@@ -7,8 +7,9 @@ Polygons with holes are written as convex pieces over their own vertices. Across
 the neighbours decide: a corner folded out past a neighbour's plane is cut back to the crease,
 a notch along a crease between two polygons is filled out to the crease, a loop round several
 lost sides of a solid is capped flat piece by flat piece, what stays open is capped, caps
-and walls in a bordering polygon's plane become part of it, and a small piece still open that
-shares no vertex with the rest is dropped.
+and walls in a bordering polygon's plane become part of it, a small piece still open that
+shares no vertex with the rest has its cracks welded and is capped again, and is dropped if that
+does not close it.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import minimize_scalar
+from scipy.spatial import cKDTree
 from scipy.stats import norm
 
 import shapely
@@ -132,9 +134,68 @@ def close_mesh(soup: Soup, matches: Matches, open_ground: bool = False, ground_z
     closed, folds = cap_folded_loops(closed, ground_band / 10)
     closed, caps, seated, corners = cap_planar_loops(closed, ground_band / 10)
     closed, joined = join_coplanar_closures(closed, JOIN_TOLERANCE * ground_band)
+    closed, rewelded = weld_open_fragments(closed, ground_band / 10)
+    if rewelded:
+        closed, more_caps, more_seated, more_corners = cap_planar_loops(closed, ground_band / 10)
+        caps, seated, corners = caps + more_caps, seated + more_seated, corners + more_corners
     closed, fragments = drop_open_fragments(closed)
     return ClosedModel(closed, grounds > 0, float(height), walls, caps, seated, corners, spikes, joined, creases,
                        folds, fragments)
+
+
+def weld_open_fragments(mesh: PolygonMesh, tolerance: float) -> tuple[PolygonMesh, int]:
+    """``mesh`` with the open ends of each open fragment (:func:`open_fragments`) welded where they
+    lie within ``tolerance`` of each other, and how many vertices that merged.
+
+    Snapping leaves a small solid's corners a few centimetres apart where its polygons came from
+    phase 1 with near-duplicate corners (the adaptive radius of such a vertex is that tiny gap, so
+    its matches across are pruned): the fragment is then closed but for cracks narrower than the
+    flatness the caps allow, and welding them lets its bottom loop seat on its roof.
+    """
+    part, fragments = open_fragments(mesh)
+    if not fragments:
+        return mesh, 0
+    ends = np.array(sorted({v for edge, uses in edge_use_counts(mesh).items() if uses == 1 for v in edge}),
+                    dtype=np.int64)
+    in_fragment = np.zeros(len(mesh.vertices), dtype=bool)
+    for face, label in zip(mesh.faces, part):
+        if label in fragments:
+            in_fragment[face] = True
+    ends = ends[in_fragment[ends]]
+    if len(ends) < 2:
+        return mesh, 0
+    pairs = cKDTree(mesh.vertices[ends]).query_pairs(tolerance, output_type="ndarray")
+    if not len(pairs):
+        return mesh, 0
+    cluster = connected_labels(len(mesh.vertices), ends[pairs])
+    count = int(cluster.max()) + 1
+    vertices = np.zeros((count, 3))
+    np.add.at(vertices, cluster, mesh.vertices)
+    vertices /= np.bincount(cluster, minlength=count)[:, None]
+    faces, groups, objects = [], [], []
+    for face, group, name in zip(mesh.faces, mesh.groups, mesh.objects):
+        ring = drop_cyclic_repeats(cluster[face].tolist())
+        if len(ring) >= 3:
+            faces.append(np.array(ring, dtype=np.int64))
+            groups.append(group)
+            objects.append(name)
+    return PolygonMesh(vertices, faces, groups, objects), len(mesh.vertices) - count
+
+
+def open_fragments(mesh: PolygonMesh) -> tuple[np.ndarray, set[int]]:
+    """Per face, the label of its set of faces connected by shared vertices, and the labels of the
+    open fragments: sets with an edge not used twice and under STRAY_SHARE of the largest set's
+    area."""
+    pairs = np.array([(int(f[0]), int(v)) for f in mesh.faces for v in f[1:]], dtype=np.int64).reshape(-1, 2)
+    part = connected_labels(len(mesh.vertices), pairs)[[int(f[0]) for f in mesh.faces]]
+    area = np.array([_area(mesh.vertices[f]) for f in mesh.faces])
+    totals = np.bincount(part, weights=area)
+    vertex_part = np.full(len(mesh.vertices), -1)
+    for face, label in zip(mesh.faces, part):
+        vertex_part[face] = label
+    # by undirected use: a fragment's faces may disagree in orientation, which no loop follows
+    open_parts = {int(vertex_part[edge[0]]) for edge, uses in edge_use_counts(mesh).items() if uses != 2}
+    return part, {p for p in open_parts if totals[p] < STRAY_SHARE * totals.max()}
 
 
 def drop_open_fragments(mesh: PolygonMesh) -> tuple[PolygonMesh, int]:
@@ -149,16 +210,7 @@ def drop_open_fragments(mesh: PolygonMesh) -> tuple[PolygonMesh, int]:
     """
     if not mesh.faces:
         return mesh, 0
-    pairs = np.array([(int(f[0]), int(v)) for f in mesh.faces for v in f[1:]], dtype=np.int64).reshape(-1, 2)
-    part = connected_labels(len(mesh.vertices), pairs)[[int(f[0]) for f in mesh.faces]]
-    area = np.array([_area(mesh.vertices[f]) for f in mesh.faces])
-    totals = np.bincount(part, weights=area)
-    vertex_part = np.full(len(mesh.vertices), -1)
-    for face, label in zip(mesh.faces, part):
-        vertex_part[face] = label
-    # by undirected use: a fragment's faces may disagree in orientation, which no loop follows
-    open_parts = {int(vertex_part[edge[0]]) for edge, uses in edge_use_counts(mesh).items() if uses != 2}
-    drop = {p for p in open_parts if totals[p] < STRAY_SHARE * totals.max()}
+    part, drop = open_fragments(mesh)
     if not drop:
         return mesh, 0
     keep = [k for k, label in enumerate(part) if label not in drop]
@@ -186,7 +238,8 @@ def cap_planar_loops(mesh: PolygonMesh, flatness: float) -> tuple[PolygonMesh, i
     (the top of a chimney, a small cheek) whose neighbours all met around it: their edges then
     outline it exactly, and a flat outline is that face. A loop that is flat but for one vertex
     whose corner triangle lies in the plane of the polygon on its edge is that face and a corner
-    phase 1 cut off that polygon (a feature about d_max wide): the polygon gets the corner back.
+    phase 1 cut off that polygon (a feature about d_max wide): the polygon gets the corner back, as
+    a polygon gets an open triangle on its edge that its plane holds.
     """
     faces, groups, objects = list(mesh.faces), list(mesh.groups), list(mesh.objects)
     caps = seated = corners = 0
@@ -225,7 +278,17 @@ def cap_planar_loops(mesh: PolygonMesh, flatness: float) -> tuple[PolygonMesh, i
             objects = [objects[k] for k in keep] + [name] * len(pieces)
             seated += 1
             continue
+        # an open triangle in the plane of a polygon on its edge is a corner phase 1 cut off that
+        # polygon (a chimney flank's top corner): the polygon gets it back, as for _cut_corner
+        owner = None if len(loop) != 3 else next(
+            (o for k in range(3) if (o := _corner_owner(mesh.vertices, faces, objects, edge_faces(faces),
+                                                        loop, k, flatness)) is not None), None)
         faces.append(np.asarray(loop[::-1], dtype=np.int64))   # the neighbours use the loop one way
+        if owner is not None:
+            groups.append(groups[owner])
+            objects.append(objects[owner])
+            corners += 1
+            continue
         groups.append("cap")
         objects.append(f"cap_{caps}")
         caps += 1
@@ -524,17 +587,27 @@ def _cut_corner(vertices: np.ndarray, faces: list[np.ndarray], objects: list[str
     for k in np.argsort(rest):
         if rest[k] > flatness:
             break
-        before, at, after = int(loop[k - 1]), int(loop[k]), int(loop[(k + 1) % len(loop)])
-        triangle = vertices[[before, at, after]]
-        for owner in {edge_face.get((before, at)), edge_face.get((at, after))} - {None}:
-            ring = vertices[faces[owner]]
-            normal = newell_normal(ring)
-            if np.abs((triangle - ring.mean(axis=0)) @ normal).max() > flatness:
-                continue
-            frame = np.column_stack(plane_frame(normal))
-            corner = shapely.Polygon(triangle @ frame)
-            if corner.area > 0 and _adds_to(vertices, faces, objects, owner, corner, frame):
-                return int(k), owner
+        owner = _corner_owner(vertices, faces, objects, edge_face, loop, int(k), flatness)
+        if owner is not None:
+            return int(k), owner
+    return None
+
+
+def _corner_owner(vertices: np.ndarray, faces: list[np.ndarray], objects: list[str],
+                  edge_face: dict[tuple[int, int], int], loop: np.ndarray, k: int, flatness: float) -> int | None:
+    """The face bordering the open ``loop`` at its vertex k whose plane holds the triangle of the
+    loop's corner at k within ``flatness`` and whose polygon that triangle adds to (outside it)."""
+    before, at, after = int(loop[k - 1]), int(loop[k]), int(loop[(k + 1) % len(loop)])
+    triangle = vertices[[before, at, after]]
+    for owner in sorted({edge_face.get((before, at)), edge_face.get((at, after))} - {None}):
+        ring = vertices[faces[owner]]
+        normal = newell_normal(ring)
+        if np.abs((triangle - ring.mean(axis=0)) @ normal).max() > flatness:
+            continue
+        frame = np.column_stack(plane_frame(normal))
+        corner = shapely.Polygon(triangle @ frame)
+        if corner.area > 0 and _adds_to(vertices, faces, objects, owner, corner, frame):
+            return owner
     return None
 
 
