@@ -68,6 +68,9 @@ def test_two_parallel_layers_split_at_their_gap():
     first, second = parallel_layers(points, normals, index)
     assert np.mean(side[first - 100] == 0) > 0.99 and np.mean(side[second - 100] == 1) > 0.99
     assert parallel_layers(np.zeros((5, 3)), normals[:5], index[:5]) == []   # all level: no split
+    # unoriented normals (PCA's, either sign) do not tell two sides of a solid from two roofs
+    unoriented = normals * rng.choice([-1.0, 1.0], len(normals))[:, None]
+    assert parallel_layers(points, unoriented, index) == []
 
 
 def test_the_occluded_chimneys_faces_become_segments():

@@ -65,7 +65,8 @@ def claim_small_faces(points: np.ndarray, normals: np.ndarray, labels: np.ndarra
 def parallel_layers(points: np.ndarray, normals: np.ndarray, index: np.ndarray) -> list[np.ndarray]:
     """``index`` split in two along the points' common normal axis where the sum of squared
     deviations from the two layers' mean heights is least (the exact 1D two-means); nothing when
-    all points stand level."""
+    all points stand level, or unless the two layers' normals face opposite ways (the two sides
+    of a solid: unoriented normals, as airborne scans' PCA normals, tell nothing apart)."""
     _, vectors = np.linalg.eigh(normals.T @ normals)
     axis = vectors[:, -1]
     height = points @ axis
@@ -79,7 +80,10 @@ def parallel_layers(points: np.ndarray, normals: np.ndarray, index: np.ndarray) 
     # SSE = sum x^2 - (sum below)^2 / k - (sum above)^2 / (n - k); the first term is constant
     gain = below ** 2 / count + (total - below) ** 2 / (len(ordered) - count)
     cut = int(np.argmax(gain)) + 1
-    return [index[order[:cut]], index[order[cut:]]]
+    lower, upper = order[:cut], order[cut:]
+    if facing(normals[lower] @ axis) * facing(normals[upper] @ axis) != -1:
+        return []
+    return [index[lower], index[upper]]
 
 
 class Leftover:
