@@ -6,7 +6,8 @@ from collections import Counter
 
 import numpy as np
 
-from snapwright.geometry import _split_at_collinear_vertices, conforming_triangles
+from snapwright.geometry import _split_at_collinear_vertices, conforming_triangles, weld
+from snapwright.io import PolygonMesh
 
 
 def test_hole_edges_in_line_with_the_outline_leave_no_t_junction():
@@ -32,3 +33,12 @@ def test_degenerate_pieces_are_dropped_not_split_forever():
     flat = np.array([(0, 0), (4, 0), (2, 0), (1, 3)], dtype=np.float64)
     kept = _split_at_collinear_vertices([[0, 1, 0], [0, 2, 1], [0, 1, 3]], flat)
     assert sorted(map(sorted, kept)) == [[0, 2, 3], [1, 2, 3]]
+
+
+def test_weld_merges_only_the_vertices_it_is_given():
+    # two triangles whose corners 1 ~ 3 and 2 ~ 4 lie 1 mm apart
+    vertices = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1.001, 0, 0], [0, 1.001, 0], [1, 1, 0]], dtype=float)
+    mesh = PolygonMesh(vertices, [np.array([0, 1, 2]), np.array([3, 5, 4])])
+    assert len(weld(mesh, 0.01).vertices) == 4
+    partly = weld(mesh, 0.01, among=np.array([1, 3, 5]))
+    assert len(partly.vertices) == 5 and set(partly.faces[1].tolist()) & set(partly.faces[0].tolist()) == {1}

@@ -60,11 +60,13 @@ def triangulate_mesh(mesh: PolygonMesh) -> tuple[np.ndarray, np.ndarray]:
     return np.concatenate(triangles).reshape(-1, 3), np.concatenate(sources)
 
 
-def weld(mesh: PolygonMesh, tolerance: float) -> PolygonMesh:
-    """Merge vertices closer than ``tolerance``; drop repeated corners that welding creates."""
+def weld(mesh: PolygonMesh, tolerance: float, among: np.ndarray | None = None) -> PolygonMesh:
+    """Merge vertices closer than ``tolerance`` (only those indexed by ``among``, where given);
+    drop repeated corners that welding creates."""
     if len(mesh.vertices) == 0:
         return mesh
-    pairs = cKDTree(mesh.vertices).query_pairs(tolerance, output_type="ndarray")
+    candidates = np.arange(len(mesh.vertices)) if among is None else np.asarray(among, dtype=np.int64)
+    pairs = candidates[cKDTree(mesh.vertices[candidates]).query_pairs(tolerance, output_type="ndarray")]
     remap = connected_labels(len(mesh.vertices), pairs)
     # the first vertex of each group stands for it
     used = np.unique(remap, return_index=True)[1]

@@ -19,13 +19,12 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import minimize_scalar
-from scipy.spatial import cKDTree
 from scipy.stats import norm
 
 import shapely
 
 from snapwright.geometry import (connected_labels, convex_pieces, drop_cyclic_repeats, edge_use_counts, newell_normal,
-                                 plane_frame, signed_area)
+                                 plane_frame, signed_area, weld)
 from snapwright.io.mesh import PolygonMesh
 from snapwright.snap.extrude import close_down, edge_faces
 from snapwright.snap.search import Matches
@@ -161,25 +160,8 @@ def weld_open_fragments(mesh: PolygonMesh, tolerance: float) -> tuple[PolygonMes
     for face, label in zip(mesh.faces, part):
         if label in fragments:
             in_fragment[face] = True
-    ends = ends[in_fragment[ends]]
-    if len(ends) < 2:
-        return mesh, 0
-    pairs = cKDTree(mesh.vertices[ends]).query_pairs(tolerance, output_type="ndarray")
-    if not len(pairs):
-        return mesh, 0
-    cluster = connected_labels(len(mesh.vertices), ends[pairs])
-    count = int(cluster.max()) + 1
-    vertices = np.zeros((count, 3))
-    np.add.at(vertices, cluster, mesh.vertices)
-    vertices /= np.bincount(cluster, minlength=count)[:, None]
-    faces, groups, objects = [], [], []
-    for face, group, name in zip(mesh.faces, mesh.groups, mesh.objects):
-        ring = drop_cyclic_repeats(cluster[face].tolist())
-        if len(ring) >= 3:
-            faces.append(np.array(ring, dtype=np.int64))
-            groups.append(group)
-            objects.append(name)
-    return PolygonMesh(vertices, faces, groups, objects), len(mesh.vertices) - count
+    welded = weld(mesh, tolerance, among=ends[in_fragment[ends]])
+    return welded, len(mesh.vertices) - len(welded.vertices)
 
 
 def open_fragments(mesh: PolygonMesh) -> tuple[np.ndarray, set[int]]:
