@@ -9,7 +9,10 @@ count against the truth's (coplanar edge-connected truth faces count as one), op
 windows and doors modeled / found / the truth's), seconds. The widest gap the scan leaves at a
 truth crease is given as a multiple of r_max (``snapwright.evaluate.gaps``); a model left open is
 marked ``gap>r`` where every open edge lies at a crease gap wider than r_max (which the issue
-allows to stay open), ``OPEN`` where some does not.
+allows to stay open), ``OPEN`` where some does not. ``floor`` is the largest offset error of a
+face fitted by least squares with its true normal to its own true points
+(``snapwright.evaluate.faces.offset_floor``, faces of at least 50 points): what a face-by-face fit
+cannot beat, so a max near it is at the data's limit.
 
     .venv/bin/python bench/accept_snap.py [--seeds 3] [--details] [--holes 3 --outliers 0.01]
 """
@@ -22,7 +25,7 @@ import time
 import numpy as np
 
 from snapwright.evaluate import evaluate_against_reference
-from snapwright.evaluate.faces import truth_regions
+from snapwright.evaluate.faces import offset_floor, truth_regions
 from snapwright.evaluate.gaps import crease_gaps
 from snapwright.recon import reconstruct
 from snapwright.synth import BUILDING_TYPES, ScanSettings, make_building, simulate_scan
@@ -36,7 +39,7 @@ def main() -> None:
     parser.add_argument("--outliers", type=float, default=0.0)
     parser.add_argument("--types", nargs="*", default=sorted(BUILDING_TYPES))
     args = parser.parse_args()
-    print(f"{'type':10s} seed  closed  mean      max       t2m       polygons  openings  seconds  gap/r_max")
+    print(f"{'type':10s} seed  closed  mean      max       t2m       polygons  openings  seconds  gap/r_max  floor (points)")
     rows = []
     for kind in args.types:
         for seed in range(args.seeds):
@@ -51,6 +54,7 @@ def main() -> None:
             closed = bool(result.snapping and result.snapping["watertight"])
             r_max = result.resolved.get("r_max", np.inf)
             gaps = crease_gaps(truth, scan, result.resolved["spacing"])
+            floor, floor_points = offset_floor(truth, scan)
             verdict = "" if closed else ("gap>r" if gaps.open_edges_explained(result.mesh, r_max) else "OPEN")
             row = (kind, seed, closed, measured["model_to_reference"]["mean"], measured["model_to_reference"]["max"],
                    measured["reference_to_model"]["mean"], polygons, truth_polygons, seconds)
@@ -60,7 +64,7 @@ def main() -> None:
             panes = sum(1 for name in set(truth.objects) if name.startswith(("window", "door")))
             print(f"{kind:10s} {seed:4d}  {'yes' if closed else 'NO ':6s}  {row[3]:.6f}  {row[4]:.6f}  {row[5]:.6f}"
                   f"  {polygons:3d}/{truth_polygons:<3d}   {openings['modeled']:2d}/{openings['found']:<2d}/{panes:<3d}"
-                  f"  {seconds:6.2f}   {gaps.largest() / r_max:4.2f} {verdict}", flush=True)
+                  f"  {seconds:6.2f}   {gaps.largest() / r_max:4.2f} {verdict:5s}  {floor:.6f} ({floor_points})", flush=True)
     closed = [r for r in rows if r[2]]
     print(f"\nwatertight {len(closed)}/{len(rows)}; over all runs: mean {np.mean([r[3] for r in rows]):.6f}, "
           f"worst max {max(r[4] for r in rows):.6f}, truth-to-model mean {np.mean([r[5] for r in rows]):.6f}; "

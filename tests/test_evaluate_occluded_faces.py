@@ -1,12 +1,13 @@
 """The face-by-face check of a scan with holes and outliers: only the true corners the scan saw
 are judged (evaluate.faces.seen_corners), a seen corner the polygon misses still counts, and
-polygons made of outliers are found (evaluate.faces.stray_polygons)."""
+polygons made of outliers are found (evaluate.faces.stray_polygons); the per-face fitting floor
+(evaluate.faces.offset_floor) is the offset error of the points themselves."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from snapwright.evaluate.faces import compare_faces, seen_corners, stray_polygons, truth_regions
+from snapwright.evaluate.faces import compare_faces, offset_floor, seen_corners, stray_polygons, truth_regions
 from snapwright.io import PointCloud, PolygonMesh
 from snapwright.model import PlanarPolygon, Plane
 
@@ -57,3 +58,15 @@ def test_a_polygon_of_outliers_is_stray_and_the_face_polygon_is_not():
     face = PlanarPolygon(plane, plane.to_2d(SQUARE.vertices), [], 0)
     clutter = PlanarPolygon(raised, raised.to_2d(np.array([(2, 2, 0.5), (3, 2, 0.5), (3, 3, 0.5), (2, 3, 0.5)])), [], 1)
     assert [p.segment for p in stray_polygons([face, clutter], segments, cloud)] == [1]
+
+
+def test_the_offset_floor_is_the_mean_offset_of_the_face_points_and_skips_small_faces():
+    scan = holed_square_scan()
+    rng = np.random.default_rng(1)
+    noisy = scan.points + rng.normal(0, 0.01, scan.points.shape)
+    floor, points = offset_floor(SQUARE, PointCloud(noisy, None, None, scan.attributes))
+    assert points == len(noisy)
+    assert abs(floor - abs(noisy[:, 2].mean()) / np.sqrt(2)) < 1e-12
+    # about one standard error of the mean: 0.01 / sqrt(N), far below the noise itself
+    assert floor * np.sqrt(2) < 4 * 0.01 / np.sqrt(len(noisy))
+    assert offset_floor(SQUARE, scan, min_points=len(noisy) + 1) == (0.0, 0)

@@ -118,6 +118,25 @@ def seen_corners(region: Region, points: np.ndarray, corners: np.ndarray, radius
     return near.sum(axis=1) >= np.maximum(share * expected, 1)
 
 
+def offset_floor(truth: PolygonMesh, scan: PointCloud, min_points: int = 50) -> tuple[float, int]:
+    """The statistical floor of a per-face fit: the largest offset error, relative to the diagonal,
+    of planes given the true normals and fitted by least squares to each truth region's own scan
+    points (the efficient estimate under Gaussian noise), over the regions holding at least
+    ``min_points``; also that region's point count. A model whose faces are fitted face by face
+    cannot be expected to beat it: its max distance to the truth is at least about this large."""
+    regions, region_of = truth_regions(truth)
+    face = scan.attributes["face"]
+    point_region = np.where(face >= 0, region_of[np.clip(face, 0, None)], -1)
+    worst, worst_points = 0.0, 0
+    for index, region in enumerate(regions):
+        own = scan.points[point_region == index]
+        if len(own) >= min_points:
+            error = abs(float(region.plane.distance(own).mean()))
+            if error > worst:
+                worst, worst_points = error, len(own)
+    return worst / truth.diagonal, worst_points
+
+
 def _own_points(polygon: PlanarPolygon, segments: np.ndarray, scan: PointCloud) -> np.ndarray:
     """Indices of the points of the polygon's segment that lie inside it."""
     index = np.flatnonzero(segments == polygon.segment)
