@@ -77,18 +77,20 @@ def test_ransac_is_deterministic_and_leaves_clutter_unclaimed():
     assert np.mean(first[outliers] < 0) > 0.95
 
 
-@pytest.mark.parametrize("kind,seed", [("gable", 0), ("tower", 1)])
+@pytest.mark.parametrize("kind,seed", [("gable", 0), ("tower", 1), ("l-shaped", 2), ("hip", 1), ("setback", 0)])
 def test_every_large_face_gets_one_accurate_polygon(kind, seed):
+    """Issue 3's acceptance, face by face, with its thresholds (bench/accept_reconstruct.py runs
+    every type and seed, where some of the dormer's small faces and hip seed 2's door still fail)."""
     truth = make_building(kind, seed)
     scan = simulate_scan(truth, ScanSettings(density=300, noise=0.005, scanners="all", seed=seed))
-    result = reconstruct(scan)
+    result = reconstruct(scan, snap=False)
     reports = compare_faces(result.soup, result.segments, scan, truth)
     assert len(reports) >= 6
     for face in reports:
         assert face.polygons == 1, face
-        assert face.normal_degrees < 0.35, face
-        assert face.offset < 0.0003, face
-        assert face.corner_error < 0.03, face
+        assert face.normal_degrees <= 0.2, face
+        assert face.offset <= 0.0002, face
+        assert face.corner_error <= 0.01, face
         assert face.vertices <= 2 * face.truth_vertices, face
 
 
