@@ -220,8 +220,9 @@ def test_degenerate_step_is_refused_not_folded():
         assert soup.shape(index).is_valid and soup.shape(index).area > 0
 
 
-@pytest.mark.parametrize("kind", ["gable", "hip", "l-shaped", "tower"])
+@pytest.mark.parametrize("kind", ["gable", "hip", "l-shaped", "mono-pitch", "setback", "tower"])
 def test_reconstruction_of_a_bare_house_is_closed_and_accurate(kind):
+    """Issue 4's targets on the six simple types (bench/accept_snap.py runs more seeds and the rest)."""
     truth = make_building(kind, 0, details=False)
     scan = simulate_scan(truth, ScanSettings(noise=0.005, scanners="all", seed=0))
     result = reconstruct(scan)
@@ -230,7 +231,7 @@ def test_reconstruction_of_a_bare_house_is_closed_and_accurate(kind):
     assert len(set(result.mesh.objects)) == len(regions)
     measured = evaluate_against_reference(result.mesh, truth, samples=30_000)
     assert measured["model_to_reference"]["mean"] <= 0.0001
-    assert measured["model_to_reference"]["max"] <= 0.0006
+    assert measured["model_to_reference"]["max"] <= 0.0005
     assert measured["reference_to_model"]["mean"] <= 0.0001
 
 
