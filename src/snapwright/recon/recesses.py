@@ -24,7 +24,8 @@ parent's plane, with the child's outline cut out of the parent (5.6.5, Hierarchi
    sum of squares, so edges are not quantized to cells and do not drift inwards where the reveals
    hide the pane's rim from the scanner. The depth is the mean residual of the points inside. Edges that
    line up (a storey's sills and heads, windows above one another, one width per window type) are
-   placed together where a likelihood ratio test accepts it (:func:`align_edges`). Rectangles
+   placed together where a likelihood ratio test accepts it and each edge's own points agree with
+   the line (:func:`align_edges`). Rectangles
    that overlap once placed are one opening found twice, placed again from their joint box. A
    surface facing like a reveal that runs on in front of the wall (a balcony's slab over a door)
    is not one: there only the points behind the wall count as the reveal's.
@@ -61,6 +62,7 @@ EDGE_ROUNDS = 2           # edges and depth re-estimated in turn
 ALIGN_LEVEL = 0.01        # the test level at which edges that line up are placed together
 REVEAL_SPILL = 0.1        # a reveal's points beyond 3 sigma in front of the wall, as a share of those behind it
 NOISE_FLOOR = 0.1         # the least noise assumed, as a share of the rim (the point spacing)
+SIZE_Z = 4.0              # openings are of one type where their sizes differ by at most this many standard errors
 
 
 @dataclass
@@ -82,6 +84,14 @@ class Edge:
         inside = (self.across[None, :] - trials[:, None]) * self.inward / self.sigma
         step = ((self.offset[None, :] + self.depth * ndtr(inside)) ** 2).sum(axis=1)
         return step + ((self.reveal[None, :] - trials[:, None]) ** 2).sum(axis=1)
+
+    def standard_error(self) -> float:
+        """The position's standard error from the curvature of :meth:`cost` there: a sum of
+        squares rising as (x - x0)^2 sigma^2 / s^2 has second derivative 2 sigma^2 / s^2."""
+        step = self.sigma / 8
+        left, mid, right = self.cost(self.position + np.array([-step, 0.0, step]))
+        curvature = (left - 2 * mid + right) / step ** 2
+        return float(self.sigma * np.sqrt(2 / curvature)) if curvature > 0 else np.inf
 
 
 @dataclass
@@ -284,7 +294,11 @@ def _edge(box: np.ndarray, flat: np.ndarray, offset: np.ndarray, depth: float, a
 
 def best_trial(cost, trials: np.ndarray) -> float:
     """The minimum of ``cost`` over the evenly spaced ``trials``, refined by a parabola."""
-    values = cost(trials)
+    return _refined(cost(trials), trials)
+
+
+def _refined(values: np.ndarray, trials: np.ndarray) -> float:
+    """The minimum of ``values`` at the evenly spaced ``trials``, refined by a parabola."""
     best = int(np.argmin(values))
     position = float(trials[best])
     if 0 < best < len(trials) - 1:
@@ -301,10 +315,13 @@ def align_edges(walls: list[tuple[Plane, list[Recess]]], sigma: float) -> int:
     Facades repeat their openings: a storey's windows share sill and head heights on every wall,
     and windows above one another share their sides (the thesis leaves such repetitions to future
     work, 5.8.1). Edges of one kind (bottom, top; left and right within a wall) whose positions
-    chain within 4 sigma are one candidate line; the joint least-squares position (the sum of their
+    chain within 4 sigma, of openings whose sizes across them chain within ``SIZE_Z`` standard
+    errors (and 4 sigma), are one candidate line; the joint least-squares position (the sum of their
     sum-of-squares curves) replaces their own when the likelihood ratio test accepts it: the rise
     of the sum of squares over each edge at its own best, in units of sigma squared, is a chi
-    square with one degree of freedom per extra edge, tested at ``ALIGN_LEVEL``.
+    square with one degree of freedom per extra edge, tested at ``ALIGN_LEVEL``. Each edge must
+    agree with the line on its own as well (:func:`_agreeing`): a sum over many edges that agree
+    hides one whose points put it well off the line (a door's head chained to a storey's windows).
     """
     moved = 0
     kinds: dict[tuple, list] = {}
@@ -319,75 +336,115 @@ def align_edges(walls: list[tuple[Plane, list[Recess]]], sigma: float) -> int:
                     to_local, world, key = (lambda x: x), edge.position, (axis, side, number)
                 kinds.setdefault(key, []).append((world, to_local, edge, recess, axis, side))
     for members in kinds.values():
-        # openings of one type only: their size across the edge alike within 4 sigma
-        for alike in _chains(members, lambda m: np.ptp(m[3].box[:, m[4]]), 4 * sigma):
-            for line in _chains(alike, lambda m: m[0], 4 * sigma):
+        axis = members[0][4]
+        for alike in _chains(members, lambda m: np.ptp(m[3].box[:, axis]),
+                             lambda a, b: _type_gap(a[3], b[3], axis, sigma)):
+            for line in _chains(alike, lambda m: m[0], lambda *_: 4 * sigma):
                 moved += _joint(line, sigma)
     everything = [recess for _, recesses in walls for recess in recesses]
-    for recesses in _chains(everything, lambda r: np.ptp(r.box[:, 0]), 4 * sigma):
+    for recesses in _chains(everything, lambda r: np.ptp(r.box[:, 0]), lambda a, b: _type_gap(a, b, 0, sigma)):
         moved += _common_width(recesses, sigma)
     return moved
 
 
-def _chains(items: list, value, gap: float) -> list[list]:
-    """``items`` sorted by ``value`` and cut where consecutive values differ by more than ``gap``."""
+def _type_gap(a: Recess, b: Recess, axis: int, sigma: float) -> float:
+    """How far the sizes along ``axis`` of two openings of one type may differ: ``SIZE_Z`` standard
+    errors of the difference, at most 4 sigma (a door 2.1 m high is no window 1.5 m high, though a
+    storey's heights may chain both within 4 sigma)."""
+    errors = [edge.standard_error() for recess in (a, b) for edge in (recess.edges[axis, 0], recess.edges[axis, 1])]
+    return float(min(4 * sigma, SIZE_Z * np.sqrt(np.sum(np.square(errors)))))
+
+
+def _chains(items: list, value, gap) -> list[list]:
+    """``items`` sorted by ``value`` and cut where consecutive values differ by more than
+    ``gap(previous, item)``."""
     items = sorted(items, key=value)
     chains = []
     for item in items:
-        if chains and value(item) - value(chains[-1][-1]) <= gap:
+        if chains and value(item) - value(chains[-1][-1]) <= gap(chains[-1][-1], item):
             chains[-1].append(item)
         else:
             chains.append([item])
     return chains
 
 
+def _agreeing(fit, members: list) -> tuple[list, float | int | None]:
+    """The ``members`` that agree with one common fit, and that fit; ([], None) where none do.
+
+    ``fit(members)`` gives the common fit and each member's rise of its sum of squares there over
+    its own best, in units of sigma squared (a chi square with one degree of freedom where the
+    member shares the fit). The member rising most goes while its rise is beyond the bound for
+    the largest of that many (Bonferroni at ``ALIGN_LEVEL``), and the fit is made again without
+    it; the rest are placed together where the likelihood ratio test on their summed rise accepts
+    it. The sum alone would let one member whose own points disagree ride on many that agree.
+    """
+    members = list(members)
+    while len(members) >= 2:
+        common, rises = fit(members)
+        worst = int(np.argmax(rises))
+        if rises[worst] > chi2.isf(ALIGN_LEVEL / len(members), 1):
+            del members[worst]
+            continue
+        if float(np.sum(rises)) > chi2.isf(ALIGN_LEVEL, len(members) - 1):
+            break
+        return members, common
+    return [], None
+
+
 def _common_width(recesses: list[Recess], sigma: float) -> int:
-    """One width for openings of one type, each keeping its own centre (the same likelihood ratio
-    test as :func:`_joint`); the number of edges moved."""
+    """One width for openings of one type, each keeping its centre (where the lines of its sides
+    put it: a width chosen with the centre free would undo them), by the same tests as
+    :func:`_joint`; the number of edges moved."""
     if len(recesses) < 2:
         return 0
     step = sigma / 8
-    shifts = np.arange(-32, 33) * step          # the left edge within 4 sigma of its own place
     widths = [np.ptp(r.box[:, 0]) for r in recesses]
     trials = np.arange(min(widths) - 2 * sigma, max(widths) + 2 * sigma + step / 2, step)
-    totals, lefts = np.zeros(len(trials)), []
-    lattice = np.arange(len(shifts))[:, None] + np.arange(len(trials))[None, :]
-    for recess in recesses:
-        left = recess.box[0, 0] + shifts
-        # left i and width j put the right edge at left[0] + trials[0] + (i + j) step: one lattice
-        right = recess.edges[0, 1].cost(left[0] + trials[0] + np.arange(len(shifts) + len(trials) - 1) * step)
-        both = recess.edges[0, 0].cost(left)[:, None] + right[lattice]
-        best = both.argmin(axis=0)              # per width, the best left edge
-        totals += both[best, np.arange(len(trials))]
-        lefts.append(left[best])
-    chosen = int(np.argmin(totals))
-    own = sum(float(r.edges[0, 0].cost(r.box[:1, 0])[0] + r.edges[0, 1].cost(r.box[1:, 0])[0]) for r in recesses)
-    if (totals[chosen] - own) / sigma ** 2 > chi2.isf(ALIGN_LEVEL, len(recesses) - 1):
+    centres = np.array([r.box[:, 0].mean() for r in recesses])
+    curves = np.array([r.edges[0, 0].cost(c - trials / 2) + r.edges[0, 1].cost(c + trials / 2)
+                       for r, c in zip(recesses, centres)])
+    own = np.array([float(r.edges[0, 0].cost(r.box[:1, 0])[0] + r.edges[0, 1].cost(r.box[1:, 0])[0])
+                    for r in recesses])
+
+    def fit(members: list) -> tuple[int, np.ndarray]:
+        chosen = int(np.argmin(curves[members].sum(axis=0)))
+        return chosen, (curves[members, chosen] - own[members]) / sigma ** 2
+
+    members, _ = _agreeing(fit, list(range(len(recesses))))
+    if not members:
         return 0
-    for recess, left in zip(recesses, lefts):
-        recess.box[:, 0] = left[chosen], left[chosen] + trials[chosen]
+    width = _refined(curves[members].sum(axis=0), trials)
+    for k in members:
+        recess = recesses[k]
+        recess.box[:, 0] = centres[k] - width / 2, centres[k] + width / 2
         recess.edges[0, 0].position, recess.edges[0, 1].position = recess.box[:, 0]
-    return 2 * len(recesses)
+    return 2 * len(members)
 
 
 def _joint(members: list, sigma: float) -> int:
-    """One position for the edges of a candidate line where the test accepts it; edges moved."""
+    """One position for the edges of a candidate line where the tests accept it (those that
+    disagree with it tried again as lines of their own); edges moved."""
     if len(members) < 2:
         return 0
     reach = 4 * sigma
     trials = np.arange(members[0][0] - reach, members[-1][0] + reach + sigma / 16, sigma / 8)
+    own = [float(edge.cost(np.array([edge.position]))[0]) for _, _, edge, _, _, _ in members]
 
-    def total(world: np.ndarray) -> np.ndarray:
-        return sum(edge.cost(to_local(world)) for _, to_local, edge, _, _, _ in members)
+    def fit(chosen: list) -> tuple[float, np.ndarray]:
+        common = best_trial(lambda world: sum(members[k][2].cost(members[k][1](world)) for k in chosen), trials)
+        rises = [float(members[k][2].cost(members[k][1](np.array([common])))[0]) - own[k] for k in chosen]
+        return common, np.array(rises) / sigma ** 2
 
-    common = best_trial(total, trials)
-    own = sum(float(edge.cost(np.array([edge.position]))[0]) for _, _, edge, _, _, _ in members)
-    if (float(total(np.array([common]))[0]) - own) / sigma ** 2 > chi2.isf(ALIGN_LEVEL, len(members) - 1):
+    agreeing, common = _agreeing(fit, list(range(len(members))))
+    if not agreeing:
         return 0
-    for _, to_local, edge, recess, axis, side in members:
+    for k in agreeing:
+        _, to_local, edge, recess, axis, side = members[k]
         edge.position = float(to_local(np.array([common]))[0])
         recess.box[side, axis] = edge.position
-    return len(members)
+    # those left out may line up among themselves (another storey's head chained in by the gap)
+    rest = [m for k, m in enumerate(members) if k not in agreeing]
+    return len(agreeing) + sum(_joint(line, sigma) for line in _chains(rest, lambda m: m[0], lambda *_: 4 * sigma))
 
 
 @dataclass
