@@ -437,10 +437,10 @@ def test_the_editor_outlines_a_segment_as_reconstruct_does(tmp_path):
     project.close()
 
 
-def test_the_mesh_of_a_model_with_collapsed_slivers_leaves_them_out(tmp_path):
+def test_the_mesh_of_a_photo_networks_house_has_no_collapsed_slivers(tmp_path):
     """The gable house from its photo network's sparse points (with occluders): the ground's points
-    make a flat polygon at ground height whose walls extruded down have no height; welded, their
-    rings collapse to edges. The mesh (drawn, exported) leaves them out instead of failing."""
+    make a flat polygon at ground height; no wall is extruded under it (snap.extrude: it stands on
+    the ground), so welding collapses no polygon's ring to an edge and the mesh draws them all."""
     from snapwright.io.networks import read_network
     from snapwright.synth.photos import PhotoSettings, synthesize_network
 
@@ -450,8 +450,7 @@ def test_the_mesh_of_a_model_with_collapsed_slivers_leaves_them_out(tmp_path):
     mesh = project.mesh()
     assert all(len(face) >= 3 for face in mesh.faces)
     drawn = {int(name.split("_")[1]) for name in mesh.objects}
-    left_out = set(project.model.polygons) - drawn
-    assert left_out, "the model has no collapsed sliver: the test no longer covers the case"
-    for pid in left_out:   # each has no area
-        assert shapely.Polygon(project.model.polygons[pid]["outer"]).area < 1e-4
+    assert drawn == set(project.model.polygons)
+    for pid in drawn:
+        assert shapely.Polygon(project.model.polygons[pid]["outer"]).area > 1e-4
     project.close()

@@ -18,7 +18,9 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from snapwright.geometry import plane_frame
+from snapwright.model import Plane
 from snapwright.recon.planes import claimed_noise, lmeds_plane, median_deviation
+from snapwright.recon.protrusions import thin_plates
 
 Z = 3.0            # standard errors that make a small face's plane certain
 NEIGHBOURS = 8     # links per point when the unclaimed points are clustered
@@ -56,10 +58,28 @@ def claim_small_faces(points: np.ndarray, normals: np.ndarray, labels: np.ndarra
             members = rest[inliers & (np.abs(normals[rest] @ normal) >= settings.normal_threshold)]
             if len(members) < MIN_CLUSTER or not leftover.is_face(members, normal, offset):
                 break
+            if thin_plates([Plane(normal, offset)], [members], points, normals):
+                normal, offset = plate_plane(points[members], normals[members], normal)
             labels[members] = len(planes)
             planes.append((normal, offset))
             leftover.claim(members)
             rest = rest[labels[rest] < 0]
+
+
+def plate_plane(points: np.ndarray, normals: np.ndarray, normal: np.ndarray) -> tuple[np.ndarray, float]:
+    """(normal, offset) of a thin plate's members (both its faces, told apart by the way their
+    oriented ``normals`` face along ``normal``): the normals' common axis, and the offset midway
+    between the two faces' mean offsets.
+
+    A plane through the points of both faces tilts where their extents differ (a side parapet whose
+    outer face runs on down the slab's end while an occlusion took part of its inner face), and so
+    does a refit of each face, its points chosen by a band round that tilted plane: 12 degrees on
+    a balcony's side parapet, whose box (``recon.protrusions``) then finds no wall axis near it.
+    The normals of a plane's points do not depend on where along it they were seen."""
+    axis = np.linalg.eigh(normals.T @ normals)[1][:, -1]
+    axis *= np.sign(axis @ normal) or 1.0
+    ahead = normals @ axis > 0
+    return axis, float(np.mean([np.mean(points[ahead] @ axis), np.mean(points[~ahead] @ axis)]))
 
 
 def parallel_layers(points: np.ndarray, normals: np.ndarray, index: np.ndarray) -> list[np.ndarray]:

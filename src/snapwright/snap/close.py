@@ -15,6 +15,7 @@ does not close it.
 from __future__ import annotations
 
 import itertools
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -27,6 +28,7 @@ from snapwright.geometry import (connected_labels, convex_pieces, drop_cyclic_re
                                  plane_frame, signed_area, weld)
 from snapwright.io.mesh import PolygonMesh
 from snapwright.snap.extrude import close_down, edge_faces
+from snapwright.snap.plane_error import height_standard_error
 from snapwright.snap.search import Matches
 from snapwright.snap.soup import Soup
 
@@ -132,7 +134,8 @@ def close_mesh(soup: Soup, matches: Matches, open_ground: bool = False, ground_z
     closed, creases = close_to_creases(closed, ground_band / 10)
     closed, folds = cap_folded_loops(closed, ground_band / 10)
     closed, caps, seated, corners = cap_planar_loops(closed, ground_band / 10)
-    closed, joined = join_coplanar_closures(closed, JOIN_TOLERANCE * ground_band)
+    closed, joined = join_coplanar_closures(closed, JOIN_TOLERANCE * ground_band,
+                                            plane_slack(soup, points, point_segments, noise))
     closed, rewelded = weld_open_fragments(closed, ground_band / 10)
     if rewelded:
         closed, more_caps, more_seated, more_corners = cap_planar_loops(closed, ground_band / 10)
@@ -512,7 +515,8 @@ def _adds_to(vertices: np.ndarray, faces: list[np.ndarray], objects: list[str], 
     return piece.intersection(own).area < 0.01 * piece.area
 
 
-def join_coplanar_closures(mesh: PolygonMesh, tolerance: float) -> tuple[PolygonMesh, int]:
+def join_coplanar_closures(mesh: PolygonMesh, tolerance: float,
+                           slack: Callable[[str, np.ndarray], np.ndarray] | None = None) -> tuple[PolygonMesh, int]:
     """Walls and caps the closing added that lie in the plane of a polygon they border (within
     ``tolerance``, facing its way) made part of that polygon; the mesh and how many were joined.
 
@@ -520,6 +524,11 @@ def join_coplanar_closures(mesh: PolygonMesh, tolerance: float) -> tuple[Polygon
     building, so one polygon, as the coplanar faces of the truth are. Nothing moves: a face off
     the plane by more (a wall hung straight down below a wall that leans by a milliradian) stays
     a face of its own, since moving the vertices it shares would bend the faces around them.
+    A cap is joined too where ``slack(polygon, vertices)`` (per vertex, how far off the polygon's
+    plane its points leave a place uncertain: :func:`plane_slack`) holds its vertices: an
+    occlusion that cut a corner off a chimney's flank leaves a cap whose far corner the
+    neighbours' planes put a fraction of a millimetre off the flank's plane, well inside what the
+    flank's few hundred points fix.
     """
     objects, groups = list(mesh.objects), list(mesh.groups)
     edge_face = edge_faces(mesh.faces)
@@ -537,12 +546,35 @@ def join_coplanar_closures(mesh: PolygonMesh, tolerance: float) -> tuple[Polygon
                     continue
                 ring = mesh.vertices[mesh.faces[other]]
                 own = newell_normal(ring)
-                if own @ normal > 0 and np.abs((mesh.vertices[face] - ring.mean(axis=0)) @ own).max() <= tolerance:
+                off = np.abs((mesh.vertices[face] - ring.mean(axis=0)) @ own)
+                allowed = tolerance
+                if slack is not None and groups[index] == "cap":
+                    allowed = np.maximum(tolerance, slack(objects[other], mesh.vertices[face]))
+                if own @ normal > 0 and np.all(off <= allowed):
                     objects[index], groups[index] = objects[other], groups[other]
                     joined += 1
                     changed = True
                     break
     return PolygonMesh(mesh.vertices, list(mesh.faces), groups, objects), joined
+
+
+def plane_slack(soup: Soup, points: np.ndarray | None, point_segments: np.ndarray | None,
+                noise: float) -> Callable[[str, np.ndarray], np.ndarray] | None:
+    """For :func:`join_coplanar_closures`: given a snapped polygon's object name and places (K, 3),
+    PLANE_SIGMAS standard errors of its plane there by its segment's points
+    (:func:`snapwright.snap.plane_error.height_standard_error`); None without points or noise."""
+    if points is None or point_segments is None or noise <= 0:
+        return None
+    normals = soup.normals()
+
+    def slack(name: str, at: np.ndarray) -> np.ndarray:
+        polygon = int(name.split("_")[1])
+        segment = int(soup.segments[polygon])
+        if segment < 0:        # drawn in the editor: no points of its own
+            return np.zeros(len(at))
+        own = points[point_segments == segment]
+        return PLANE_SIGMAS * height_standard_error(own, normals[polygon], noise, at)
+    return slack
 
 
 def _area(ring: np.ndarray) -> float:
@@ -634,6 +666,9 @@ STRAY_SHARE = 0.05
 # A closing face lies in a polygon's plane where its vertices do within this share of r_max: as
 # welding leaves matched vertices after the closing pass (thesis 5.5.2), far below any noise.
 JOIN_TOLERANCE = 1e-5
+# A cap lies in a polygon's plane where its vertices do within this many standard errors of
+# that plane by its points (plane_slack).
+PLANE_SIGMAS = 3.0
 # A flat piece of a folded open loop has at least this many vertices (any three are flat), and
 # so does what is left; loops with more vertices than FOLDED_LOOP_VERTICES are not searched (a
 # chimney that lost two sides leaves eight).

@@ -19,6 +19,11 @@ from snapwright.io.mesh import PolygonMesh
 COLLINEAR_SINE = np.sin(np.radians(2.0))   # boundary edges this close in direction (from above) share a wall
 WALL_SINE = np.sin(np.radians(10.0))       # faces steeper than 80 degrees count as walls
 CORNER_SINE = np.sin(np.radians(10.0))     # walls closer than this to parallel (from above) make no corner
+# a vertex this close to the ground (a share of the band, r_max) stands on it: moved onto it, its
+# faces bend by 4e-5 of the diagonal where r_max is 0.04 D, far below the scans' noise and the
+# accuracy bounds; a snapped face on the ground (a photo network's terrain, its points exact)
+# stays within 6e-5 r_max of it
+ON_GROUND = 1e-3
 
 
 def close_down(mesh: PolygonMesh, loops: list[np.ndarray], ground: float, band: float
@@ -26,9 +31,11 @@ def close_down(mesh: PolygonMesh, loops: list[np.ndarray], ground: float, band: 
     """``mesh`` with walls from every open loop down to height ``ground`` and the ground face.
 
     Loop vertices within ``band`` above the ground that only walls use are taken as on it (moved
-    down onto it, which keeps the walls planar); any other vertex gets a wall below it, however
-    low, since moving a roof's corner would bend the roof. Returns the new mesh, the number of
-    walls and of ground faces added.
+    down onto it, which keeps the walls planar), and so are those of any face that stand on it
+    within ON_GROUND of ``band`` (a roof or terrace reaching down to the ground: a wall below them
+    would have no height); any other vertex gets a wall below it, however low, since moving a
+    roof's corner would bend the roof. Returns the new mesh, the number of walls and of ground
+    faces added.
 
     A wall below a wall polygon's edges lies in that polygon's plane, and so does its bottom
     corner shared with the next wall (on both walls' planes, where they cross within ``band`` of
@@ -37,7 +44,8 @@ def close_down(mesh: PolygonMesh, loops: list[np.ndarray], ground: float, band: 
     vertices = [mesh.vertices.copy()]
     count = len(mesh.vertices)
     bottom: dict[int, int] = {}
-    grounded = (mesh.vertices[:, 2] - ground <= band) & _only_on_walls(mesh)
+    height = mesh.vertices[:, 2] - ground
+    grounded = ((height <= band) & _only_on_walls(mesh)) | (np.abs(height) <= ON_GROUND * band)
     owners = _wall_owners(mesh)
 
     def below(v: int, sides: tuple[np.ndarray, np.ndarray] | None = None) -> int:
