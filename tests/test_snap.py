@@ -146,6 +146,30 @@ def test_a_vertex_face_match_that_would_tilt_a_parallel_polygon_is_pruned():
     assert kept.vf.tolist() == [[back, 0]] and report["global vertex-face"] == 1
 
 
+def test_a_vertex_face_match_pulling_a_chained_vertex_beyond_its_reach_is_pruned():
+    # the dormer house, seed 2: the dormer roof's apex D overshoots the main ridge (y = 4) onto
+    # the back slope's plane and matches the back slope's face; it also matches the apex H of the
+    # dormer's hole in the front slope, 0.19 m below the ridge. Both would land on the back plane,
+    # so H on the ridge line, further than its r(p) (half its distance to its own ridge edge):
+    # the dormer's ridge was tilted up to the main ridge (max 0.0037 of the diagonal)
+    def front_z(y):
+        return (2.4 + 0.6 * y) / 0.8
+
+    apex = (5, 4.1, (7.2 - 0.6 * 4.1) / 0.8)
+    back = polygon((0, 4, 6), (10, 4, 6), (10, 8, 3), (0, 8, 3), segment=0)
+    front = polygon((0, 0, 3), (10, 0, 3), (10, 4, 6), (0, 4, 6), segment=1)
+    hole = np.array([(4, 2, front_z(2)), (5, 3.85, front_z(3.85)), (6, 2, front_z(2))])
+    front = PlanarPolygon(front.plane, front.exterior, [front.plane.to_2d(hole)], 1)
+    dormer = polygon((4, 1.5, 4.6), (6, 1.5, 4.6), apex, segment=2)
+    soup = Soup.from_polygons([back, front, dormer])
+    top, corner, eave = vertex(soup, 2, apex), vertex(soup, 1, hole[1]), vertex(soup, 2, (4, 1.5, 4.6))
+    # the eave's match onto the front slope chains no other vertex: it stays
+    matches = Matches(vv=np.array([[top, corner]]), vf=np.array([[top, 0], [eave, 1]]))
+    kept, report = global_prune(soup, matches, soup.positions())
+    assert pairs(kept.vv) == {frozenset((top, corner))}
+    assert kept.vf.tolist() == [[eave, 1]] and report["global vertex-face"] == 1
+
+
 def test_local_pruning_keeps_one_partner_per_polygon():
     soup = Soup.from_polygons([
         polygon((0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0), segment=0),

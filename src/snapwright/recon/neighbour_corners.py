@@ -38,25 +38,30 @@ class NeighbourLines:
         self.normals = np.array([p.normal for p in planes]).reshape(-1, 3)
         self.offsets = np.array([p.offset for p in planes])
 
-    def refit(self, polygon: PlanarPolygon, shapes: list[shapely.Polygon], own: np.ndarray) -> PlanarPolygon:
+    def refit(self, polygon: PlanarPolygon, shapes: list[shapely.Polygon], own: np.ndarray,
+              d_max: float | None = None) -> PlanarPolygon:
         """``polygon`` with each ring replaced by the neighbours' lines where those bound the
         matching ring of its alpha shape (the one of ``shapes``, in its plane's frame, it overlaps
-        most) and the segment's own points (``own``, (N, 2) in that frame) agree with them."""
+        most) and the segment's own points (``own``, (N, 2) in that frame) agree with them and
+        straightening strayed from them by more than its tolerance at ``d_max``, the feature size
+        the exterior was straightened at (default the cloud's; holes are judged at the cloud's)."""
+        d_max = self.d_max if d_max is None else d_max
         outline = polygon.shape
         shape = max(shapes, key=lambda s: s.intersection(outline).area, default=None)
         if shape is None:
             return polygon
-        exterior = self._ring(polygon, polygon.exterior, np.asarray(shape.exterior.coords)[:-1], own, False)
+        exterior = self._ring(polygon, polygon.exterior, np.asarray(shape.exterior.coords)[:-1], own, False, d_max)
         holes = []
         for hole in polygon.holes:
             ring = shapely.Polygon(hole)
             raw = max(shape.interiors, key=lambda i: shapely.Polygon(i).intersection(ring).area, default=None)
-            holes.append(hole if raw is None else self._ring(polygon, hole, np.asarray(raw.coords)[:-1], own, True))
+            holes.append(hole if raw is None else self._ring(polygon, hole, np.asarray(raw.coords)[:-1], own, True,
+                                                             self.d_max))
         refitted = PlanarPolygon(polygon.plane, exterior, holes, polygon.segment, polygon.label)
         return refitted if refitted.shape.is_valid else polygon
 
     def _ring(self, polygon: PlanarPolygon, ring: np.ndarray, raw: np.ndarray, own: np.ndarray,
-              hole: bool) -> np.ndarray:
+              hole: bool, straightened_at: float) -> np.ndarray:
         lines = self._lines(polygon.plane, polygon.segment, raw)
         if lines is None:
             return ring
@@ -84,7 +89,7 @@ class NeighbourLines:
         # where straightening agrees with the lines within its tolerance its ring stays (the snap
         # moves it onto them): only a lost corner or edge is put back
         if shapely.hausdorff_distance(shapely.LinearRing(corners), shapely.LinearRing(ring)) <= \
-                self.d_max * EDGE_TOLERANCE:
+                straightened_at * EDGE_TOLERANCE:
             return ring
         return corners if np.sign(signed_area(corners)) == np.sign(signed_area(ring)) else corners[::-1]
 

@@ -400,13 +400,18 @@ def segment_polygons(plane: Plane, points: np.ndarray, segment: int, settings: P
     components = alpha_components(flat, settings.alpha_factor,
                                   max(3, int(least * len(kept) / max(len(raw), 1))))
     seconds = time.perf_counter() - start
-    made = []
+    made, scales = [], []
     for shape, _ in components:
-        polygon = _straightened(orient(shape, 1.0), plane, segment, settings, raw)
+        own = _within(settings, _width(shape.exterior))
+        polygon = _straightened(orient(shape, 1.0), plane, segment, settings, own, raw)
         if polygon is not None:
             made.append(polygon)
+            scales.append(own.d_max)
     if lines is not None:
-        made = [lines.refit(polygon, [shape for shape, _ in components], raw) for polygon in made]
+        # each exterior judged against the lines at the scale it was straightened at: a chimney's
+        # side, straightened at a few spacings, keeps no corner cut off by more than that allows
+        made = [lines.refit(polygon, [shape for shape, _ in components], raw, d_max)
+                for polygon, d_max in zip(made, scales)]
     return made, flat, components, seconds
 
 
@@ -433,9 +438,9 @@ def _within(settings: PolygonizeSettings, width: float) -> StraightenSettings:
     return replace(settings.straighten, d_max=min(d_max, bound))
 
 
-def _straightened(shape, plane: Plane, segment: int, settings: PolygonizeSettings,
+def _straightened(shape, plane: Plane, segment: int, settings: PolygonizeSettings, own: StraightenSettings,
                   raw: np.ndarray) -> PlanarPolygon | None:
-    own = _within(settings, _width(shape.exterior))
+    """The polygon of one alpha component, its exterior straightened with ``own`` (see _within)."""
     exterior = straighten_ring(np.asarray(shape.exterior.coords), own)
     if exterior is None:
         return None

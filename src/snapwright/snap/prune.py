@@ -15,8 +15,11 @@ Beyond the thesis: (3) vertices of parallel planes that a chain of vertex-vertex
 planes stand further apart than the vertex's adaptive radius r(p) (the thesis' test has no
 intersection line to project onto there); (4) a vertex-face match, which the thesis leaves out of
 G, pulls the vertices chained to its vertex onto the face's plane: it is rejected where one of them
-lies on such a parallel plane. A chain through an edge only puts a vertex somewhere on that edge,
-so it says nothing about where on a parallel plane its ends land.
+lies on such a parallel plane, or stands further from the line where its own plane meets the
+face's than its r(p) (the feasibility 5.5.1 asks of a vertex-vertex match's ends: a dormer's apex
+past the main ridge, on the far roof's plane, pulling the corner of the hole it stands in up to
+the ridge). A chain through an edge only puts a vertex somewhere on that edge, so it says nothing
+about where on a plane its ends land.
 """
 
 from __future__ import annotations
@@ -26,7 +29,7 @@ from collections import deque
 import numpy as np
 
 from snapwright.geometry import signed_area
-from snapwright.snap.search import Matches, boundary_distances, edge_edge_matches, intersection_lines
+from snapwright.snap.search import Matches, boundary_distances, edge_edge_matches, intersection_lines, line_distance
 from snapwright.snap.soup import Soup
 
 COLLAPSE = 0.1   # an induced match shrinking an edge below this fraction of its length collapses it
@@ -226,14 +229,15 @@ def _induces_degeneracy(graph: MatchGraph, checker: "_DegeneracyCheck", direct: 
 
 
 def _face_match_degenerates(graph: MatchGraph, checker: "_DegeneracyCheck", vertex: int, face: int) -> bool:
-    """Does vertex-face match (vertex, face) tilt a polygon parallel to the face whose vertex will
-    coincide with ``vertex`` on the face's plane? (A vertex-edge match puts a vertex somewhere
-    on an edge, so only vertex-vertex chains say what lands on the plane. Non-parallel polygons
-    are not checked: a vertex-face match moves the chain by less than r(p), and on welded models
-    of real data such moves shorten edges of a few cm without folding anything.)"""
+    """Does vertex-face match (vertex, face) pull a vertex that will coincide with ``vertex`` onto
+    the face's plane from further than that vertex may move: off a parallel plane (a tilt), or
+    from beyond its r(p) of the line its own plane meets the face's plane in? (A vertex-edge
+    match puts a vertex somewhere on an edge, so only vertex-vertex chains say what lands on the
+    plane. Within r(p) nothing is checked: on welded models of real data such moves shorten
+    edges of a few cm without folding anything.)"""
     for node in graph.reachable(vertex, vertex, vertices_only=True):
         polygon = graph.polygon(node)
-        if polygon != face and checker.tilts(node, polygon, face):
+        if polygon != face and (checker.tilts(node, polygon, face) or checker.strays(node, polygon, face)):
             return True
     return False
 
@@ -264,6 +268,16 @@ class _DegeneracyCheck:
         moved = self._vertices(node)
         gap = np.abs(self.positions[moved] @ soup.normals()[other] - soup.offsets()[other])
         return bool(np.any(gap > self.reach[moved]))
+
+    def strays(self, node: int, polygon: int, other: int) -> bool:
+        """Does the element stand further from the line where its plane meets the other polygon's
+        than it may move (its r(p))? Parallel planes have no such line (see tilts())."""
+        point, direction, parallel = intersection_lines(self.soup, np.array([polygon]), np.array([other]))
+        if parallel[0]:
+            return False
+        moved = self._vertices(node)
+        distance = line_distance(self.positions[moved], point, direction)
+        return bool(np.any(distance > self.reach[moved]))
 
     def _vertices(self, node: int) -> list[int]:
         """The vertex, or the two ends of the edge, that a node of the graph stands for."""

@@ -157,7 +157,8 @@ def intersection_lines(soup: Soup, first: np.ndarray, second: np.ndarray) -> tup
     return points, directions, parallel
 
 
-def _line_distance(points: np.ndarray, line_points: np.ndarray, line_directions: np.ndarray) -> np.ndarray:
+def line_distance(points: np.ndarray, line_points: np.ndarray, line_directions: np.ndarray) -> np.ndarray:
+    """Distances of (K, 3) points to lines through line_points along unit line_directions."""
     return np.linalg.norm(cross(points - line_points, line_directions), axis=1)
 
 
@@ -174,8 +175,8 @@ def _feasible(soup: Soup, positions: np.ndarray, first: np.ndarray, second: np.n
     line_points, line_directions, parallel = intersection_lines(soup, poly1, poly2)
     ok = np.empty(len(first), dtype=bool)
     crossing = ~parallel
-    ok[crossing] = ((_line_distance(first[crossing], line_points[crossing], line_directions[crossing]) <= reach1[crossing])
-                    & (_line_distance(second[crossing], line_points[crossing], line_directions[crossing]) <= reach2[crossing]))
+    ok[crossing] = ((line_distance(first[crossing], line_points[crossing], line_directions[crossing]) <= reach1[crossing])
+                    & (line_distance(second[crossing], line_points[crossing], line_directions[crossing]) <= reach2[crossing]))
     ok[parallel] = ((_plane_distance(soup, poly2[parallel], first[parallel]) <= reach1[parallel])
                     & (_plane_distance(soup, poly1[parallel], second[parallel]) <= reach2[parallel])
                     & same_side(soup, poly1[parallel], poly2[parallel]))
@@ -313,9 +314,9 @@ def _vertex_edge(soup, positions, radii, r_max, active, involved=None) -> np.nda
     line_points, line_directions, parallel = intersection_lines(soup, soup.polygon[v], soup.polygon[e])
     feasible = np.empty(len(v), dtype=bool)
     c = ~parallel
-    edge_reach = np.maximum(_line_distance(a[c], line_points[c], line_directions[c]),
-                            _line_distance(b[c], line_points[c], line_directions[c]))
-    feasible[c] = ((_line_distance(positions[v[c]], line_points[c], line_directions[c]) <= radii.r[v[c]])
+    edge_reach = np.maximum(line_distance(a[c], line_points[c], line_directions[c]),
+                            line_distance(b[c], line_points[c], line_directions[c]))
+    feasible[c] = ((line_distance(positions[v[c]], line_points[c], line_directions[c]) <= radii.r[v[c]])
                    & (edge_reach <= r_edge[c]))
     p = parallel
     feasible[p] = (same_side(soup, soup.polygon[v[p]], soup.polygon[e[p]])
