@@ -9,9 +9,10 @@ import pytest
 from snapwright.evaluate import evaluate_against_reference
 from snapwright.evaluate.faces import truth_regions
 from snapwright.geometry import edge_use_counts, newell_normal
+from snapwright.io import PolygonMesh
 from snapwright.model import PlanarPolygon, Plane
 from snapwright.recon import reconstruct
-from snapwright.snap import SnapSettings, Soup, snap, snap_polygons
+from snapwright.snap import SnapSettings, Soup, model_polygons, snap, snap_polygons
 from snapwright.snap.optimize import helical_motion
 from snapwright.snap.prune import global_prune, local_prune
 from snapwright.snap.search import Matches
@@ -379,7 +380,6 @@ def test_absurd_snapping_parameters_are_refused_or_survived():
 
 
 def test_a_flat_open_loop_gets_a_cap_and_a_lone_polygon_does_not():
-    from snapwright.io import PolygonMesh
     from snapwright.snap.close import cap_planar_loops
     # a box without its top: the flat open loop is capped, closing it
     v = np.array([(x, y, z) for z in (0, 1) for y in (0, 1) for x in (0, 1)], dtype=np.float64)
@@ -450,3 +450,16 @@ def test_model_polygons_are_the_written_faces():
         assert polygon.shape.is_valid
         distance, _ = tree.query(polygon.exterior_3d())
         assert distance.max() < 1e-6 * scan.diagonal      # every corner is a vertex of the mesh
+
+
+def test_model_polygons_of_a_face_folded_over_itself_are_its_pieces():
+    """A welded face whose ring crosses itself (a bow tie) beside a face of the same polygon: GEOS
+    refuses to unite the invalid ring; the model keeps the two triangles it covers, one united with
+    the other face, one apart (they meet at the crossing only)."""
+    polygon = PlanarPolygon(Plane(np.array([0.0, 0.0, 1.0]), 0.0), np.array([(0, 0), (3, 0), (3, 2), (0, 2)], float))
+    soup = Soup.from_polygons([polygon])
+    flat = polygon.plane.to_3d(np.array([(0, 0), (2, 2), (2, 0), (0, 2), (3, 0), (3, 2)], float))
+    mesh = PolygonMesh(flat, [[0, 1, 2, 3], [2, 4, 5, 1]], ["roof", "roof"], ["polygon_0", "polygon_0"])
+    pieces = model_polygons(mesh, soup)
+    assert all(p.shape.is_valid for p in pieces)
+    assert sorted(p.area for p in pieces) == pytest.approx([1, 1 + 2])

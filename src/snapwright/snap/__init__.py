@@ -181,7 +181,11 @@ def model_polygons(mesh: PolygonMesh, soup: Soup) -> list[PlanarPolygon]:
             normal = newell_normal(rings[0])
             plane = Plane(normal, float(normal @ corners.mean(axis=0)))
             segment, label = -1, mesh.groups[faces[0]]
-        shape = shapely.union_all([shapely.Polygon(plane.to_2d(r)) for r in rings], grid_size=None)
+        pieces = [shapely.Polygon(plane.to_2d(r)) for r in rings]
+        # a welded face may fold over itself (two of its corners matched across it): its valid
+        # pieces are what it covers, and GEOS refuses to unite the invalid ring
+        pieces = [p if p.is_valid else shapely.make_valid(p) for p in pieces]
+        shape = shapely.union_all(pieces, grid_size=None)
         # pieces meeting only at a corner (a ground face around a courtyard's tip) stay apart
         for piece in getattr(shape.buffer(0), "geoms", [shape.buffer(0)]):
             if isinstance(piece, shapely.Polygon) and not piece.is_empty:
