@@ -27,8 +27,12 @@ parent's plane, with the child's outline cut out of the parent (5.6.5, Hierarchi
    placed together where a likelihood ratio test accepts it and each edge's own points agree with
    the line (:func:`align_edges`). Rectangles
    that overlap once placed are one opening found twice, placed again from their joint box. A
-   surface facing like a reveal that runs on in front of the wall (a balcony's slab over a door)
-   is not one: there only the points behind the wall count as the reveal's.
+   surface facing like a reveal that runs on in front of the wall (a balcony's slab under a door)
+   is not one, but within the noise of one: behind the wall its noise tail mixes with the
+   reveal's points, each weighed by how likely its height off the wall makes it the reveal's,
+   and the wall it hides (from its top to its underside) sends no points across the edge
+   (:meth:`Edge.cost`). An edge sees the points within reach of where it stands, so the edges are
+   placed again in rounds until the box settles.
 4. Each opening becomes a hole loop in its wall (all of a wall's holes in one triangulation, as
    ``snap.close._open_face_under`` cuts a chimney's loop into its roof), four reveals from the
    hole's edges to the pane and the pane, on the wall's vertices by index, so the closed model
@@ -58,7 +62,7 @@ FALSE_OPENINGS = 0.01     # expected false openings on a flat wall of pure noise
 FACING = np.cos(np.radians(25.0))   # points whose normal is within this of the wall's may be a pane's
 GROW_Z = 1.5             # cells this many standard errors behind join a region grown from one beyond CELL_Z
 TREND_ROUNDS = 3          # affine trend refitted without the flagged cells
-EDGE_ROUNDS = 2           # edges and depth re-estimated in turn
+EDGE_ROUNDS = 5           # at most this many rounds of edges and depth re-estimated in turn, until no edge moves
 ALIGN_LEVEL = 0.01        # the test level at which edges that line up are placed together
 REVEAL_SPILL = 0.1        # a reveal's points beyond 3 sigma in front of the wall, as a share of those behind it
 NOISE_FLOOR = 0.1         # the least noise assumed, as a share of the rim (the point spacing)
@@ -77,13 +81,38 @@ class Edge:
     sigma: float
     position: float = 0.0
     reveal: np.ndarray = field(default_factory=lambda: np.zeros(0))   # across coordinates of its reveal's points
+    # where a surface facing like the reveal runs on in front of the wall outside the edge (a
+    # balcony's slab under a door): the across coordinate it meets the wall at (None: no such
+    # surface), each reveal point's prior probability of being the reveal's rather than that
+    # surface's scatter, and where the surface's underside meets the wall (None: not scanned)
+    front: float | None = None
+    share: np.ndarray | None = None
+    under: float | None = None
 
     def cost(self, trials: np.ndarray) -> np.ndarray:
         """Sum of squares with the edge at each of ``trials``: the offsets from the blurred step,
-        and the reveal's points from the edge (they lie on it, scattered by the same noise)."""
+        and the reveal's points from the edge (they lie on it, scattered by the same noise).
+
+        With a surface in front, the wall outside the edge runs only to where that surface meets
+        it (and on again from its underside), so fewer wall points blur across the edge than the
+        pane's; and the reveal's points are a mixture of the reveal's and the surface's noise
+        tail behind the wall: their term is minus twice sigma squared the log-likelihood, which
+        is the sum of squares where all are the reveal's."""
         inside = (self.across[None, :] - trials[:, None]) * self.inward / self.sigma
-        step = ((self.offset[None, :] + self.depth * ndtr(inside)) ** 2).sum(axis=1)
-        return step + ((self.reveal[None, :] - trials[:, None]) ** 2).sum(axis=1)
+        pane = ndtr(inside)
+        if self.front is not None:
+            beyond = (self.front - self.across[None, :]) * self.inward / self.sigma
+            wall = np.maximum(ndtr(-inside) - ndtr(beyond), 0.0)
+            if self.under is not None:
+                wall = wall + ndtr((self.under - self.across[None, :]) * self.inward / self.sigma)
+            pane = pane / np.maximum(pane + wall, np.finfo(float).tiny)
+        step = ((self.offset[None, :] + self.depth * pane) ** 2).sum(axis=1)
+        apart = self.reveal[None, :] - trials[:, None]
+        if self.front is None:
+            return step + (apart ** 2).sum(axis=1)
+        likelihood = np.logaddexp(np.log(self.share) - apart ** 2 / (2 * self.sigma ** 2),
+                                  np.log1p(-self.share) - (self.reveal - self.front) ** 2 / (2 * self.sigma ** 2))
+        return step - 2 * self.sigma ** 2 * likelihood.sum(axis=1)
 
     def standard_error(self) -> float:
         """The position's standard error from the curvature of :meth:`cost` there: a sum of
@@ -239,6 +268,9 @@ def _fitted(box: np.ndarray, flat: np.ndarray, offset: np.ndarray, depth: float,
     box = box.astype(np.float64).copy()
     edges = {}
     for _ in range(EDGE_ROUNDS):
+        # each edge sees the points within reach of where it stands: one that started a cell off
+        # sees part of its evidence only, so the rounds go on until the box settles
+        start = box.copy()
         # the points an edge can reach in this round: within two moves of 1.5 cells of the box
         near = np.flatnonzero(np.all((flat > box[0] - 3 * cell) & (flat < box[1] + 3 * cell), axis=1))
         for axis in (0, 1):
@@ -252,6 +284,8 @@ def _fitted(box: np.ndarray, flat: np.ndarray, offset: np.ndarray, depth: float,
         if len(inside) < CELL_POINTS:
             return None
         depth = -float(offset[inside].mean())
+        if np.abs(box - start).max() < sigma / 8:
+            break
     for edge in edges.values():
         edge.depth = depth
     return Recess(box, depth, edges, box.copy())
@@ -278,18 +312,45 @@ def _edge(box: np.ndarray, flat: np.ndarray, offset: np.ndarray, depth: float, a
     if sides is not None:
         # the reveal's points: facing into the opening, between the wall and the pane
         where, facing, height = sides
-        on = ((facing[:, axis] * edge.inward >= FACING) & (where[:, along] > start) & (where[:, along] < end) &
-              (np.abs(where[:, axis] - position) < reach))
+        span = (where[:, along] > start) & (where[:, along] < end)
+        alike = span & (facing[:, axis] * edge.inward >= FACING)
+        on = alike & (np.abs(where[:, axis] - position) < reach)
         between = on & (height > -depth - 3 * sigma) & (height < 3 * sigma)
-        # a reveal ends at the wall: where a surface facing its way runs on in front of it (a
-        # balcony's slab over a door, under its sill) only the points behind the wall are the
-        # reveal's (of the slab's, only its noise tail), or the slab would pull the edge to itself
-        if np.sum(on & (height >= 3 * sigma) & (height < 6 * sigma)) > REVEAL_SPILL * between.sum():
-            between &= height < 0
+        front = (height >= 3 * sigma) & (height < 6 * sigma)
+        if np.sum(on & front) > REVEAL_SPILL * between.sum():
+            # a reveal ends at the wall: a surface facing its way runs on in front of it (a
+            # balcony's slab under a door's sill), and its noise tail mixes with the reveal
+            edge.front = _level(where[alike & front, axis], position, reach, sigma)
+            edge.share = reveal_share(height[between], depth, sigma)
+            # its underside faces the other way, outside the top by the surface's thickness
+            underside = span & (facing[:, axis] * edge.inward <= -FACING) & front
+            edge.under = _level(where[underside, axis], edge.front - edge.inward * reach, reach, sigma, CELL_POINTS)
         edge.reveal = where[between, axis]
     if near.sum() >= CELL_POINTS:
         edge.position = best_trial(edge.cost, np.arange(position - reach, position + reach + sigma / 16, sigma / 8))
     return edge
+
+
+def _level(across: np.ndarray, position: float, reach: float, sigma: float, least: int = 1) -> float | None:
+    """Where a surface meets the wall, from its points' ``across`` coordinates within two
+    ``reach`` of ``position``: their mean within 3 sigma of their median (a window centred on the
+    edge instead would cut the surface's scatter on one side and move it towards the edge); None
+    where fewer than ``least`` are near."""
+    near = across[np.abs(across - position) < 2 * reach]
+    if len(near) < least:
+        return None
+    middle = float(np.median(near))
+    return float(near[np.abs(near - middle) < 3 * sigma].mean())
+
+
+def reveal_share(height: np.ndarray, depth: float, sigma: float) -> np.ndarray:
+    """The prior probability that a point at ``height`` off the wall (negative: behind it) is a
+    reveal's, running ``depth`` behind the wall, rather than the noise tail of a surface facing
+    the same way that runs on in front of the wall (far beyond sigma), both scanned alike per
+    area: the two surfaces' spans blurred by the noise."""
+    reveal = ndtr((height + depth) / sigma) - ndtr(height / sigma)
+    surface = ndtr(height / sigma)
+    return np.clip(reveal / np.maximum(reveal + surface, np.finfo(float).tiny), 1e-6, 1 - 1e-6)
 
 
 def best_trial(cost, trials: np.ndarray) -> float:
