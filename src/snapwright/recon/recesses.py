@@ -15,8 +15,10 @@ parent's plane, with the child's outline cut out of the parent (5.6.5, Hierarchi
    cells, so a slightly tilted snapped plane flags nothing) are grown into 4-connected regions
    through their neighbours beyond ``GROW_Z`` (a thinly scanned wall's panes stand out by little
    more than ``CELL_Z`` per cell, and noise leaves their flagged cells apart); a region is an
-   opening when its pooled mean is beyond the Bonferroni bound for the wall's cell count
-   (``FALSE_OPENINGS`` expected per wall on a flat wall) and it spans two cells each way.
+   opening when it spans two cells each way and its pooled mean is beyond the bound that such
+   grown regions of pure noise pass ``FALSE_OPENINGS`` times per wall of its cell count: their
+   cells were picked for standing out, so a Bonferroni bound (which takes the pooled z for a
+   standard normal one) would pass up to ten times that (:mod:`snapwright.recon.region_null`).
 3. Its outline is a rectangle along the wall's frame (u is horizontal on a wall, v runs up it: the
    axes of facade openings), its four edges placed by least squares on the points: a step of the
    region's depth blurred by the noise (which moves points along the wall as much as off it), and
@@ -48,17 +50,18 @@ import numpy as np
 import shapely
 from scipy import ndimage
 from scipy.special import ndtr
-from scipy.stats import chi2, norm
+from scipy.stats import chi2
 
 from snapwright.export.semantics import DOOR_BAND, ROOF_SINE
 from snapwright.geometry import closed_by_index, convex_pieces, drop_cyclic_repeats, newell_normal, signed_area
 from snapwright.io.mesh import PolygonMesh
 from snapwright.model import Plane
 from snapwright.recon.planes import CELL_POINTS, CELL_Z, fit_plane
+from snapwright.recon.region_null import grown_region_bound
 from snapwright.snap.close import boundary_loops
 from snapwright.snap.soup import Soup
 
-FALSE_OPENINGS = 0.01     # expected false openings on a flat wall of pure noise (the Bonferroni level)
+FALSE_OPENINGS = 0.01     # expected false openings on a flat wall of pure noise (both signs)
 FACING = np.cos(np.radians(25.0))   # points whose normal is within this of the wall's may be a pane's
 GROW_Z = 1.5             # cells this many standard errors behind join a region grown from one beyond CELL_Z
 TREND_ROUNDS = 3          # affine trend refitted without the flagged cells
@@ -172,7 +175,7 @@ def find_recesses(plane: Plane, points: np.ndarray, sigma: float, reveals: tuple
     cells = int(filled.sum())
     if cells < 4:
         return []
-    pooled_bound = norm.isf(FALSE_OPENINGS / (2 * cells))
+    pooled_bound = grown_region_bound(cells, FALSE_OPENINGS / 2, CELL_Z, GROW_Z, CELL_POINTS)
     flagged = np.zeros(shape, dtype=bool)
     for _ in range(TREND_ROUNDS):
         keep = ~flagged[key[:, 0], key[:, 1]]
