@@ -50,7 +50,7 @@ import numpy as np
 import shapely
 from scipy import ndimage
 from scipy.special import ndtr
-from scipy.stats import chi2
+from scipy.stats import chi2, norm
 
 from snapwright.export.semantics import DOOR_BAND, ROOF_SINE
 from snapwright.geometry import closed_by_index, convex_pieces, drop_cyclic_repeats, newell_normal, signed_area
@@ -175,7 +175,9 @@ def find_recesses(plane: Plane, points: np.ndarray, sigma: float, reveals: tuple
     cells = int(filled.sum())
     if cells < 4:
         return []
-    pooled_bound = grown_region_bound(cells, FALSE_OPENINGS / 2, CELL_Z, GROW_Z, CELL_POINTS)
+    # region_null's bound lies above Bonferroni's over the cells; its simulation (once per process)
+    # runs only when a region passes this cheaper one, which a bare wall's noise seldom does
+    bonferroni = norm.isf(FALSE_OPENINGS / (2 * cells))
     flagged = np.zeros(shape, dtype=bool)
     for _ in range(TREND_ROUNDS):
         keep = ~flagged[key[:, 0], key[:, 1]]
@@ -204,7 +206,9 @@ def find_recesses(plane: Plane, points: np.ndarray, sigma: float, reveals: tuple
             if np.ptp(rows) < 1 or np.ptp(cols) < 1:
                 continue   # narrower than two cells: its edges cannot be placed
             members = mask[key[:, 0], key[:, 1]]
-            if sign * offset[members].mean() * np.sqrt(members.sum()) / sigma >= pooled_bound:
+            pooled = sign * offset[members].mean() * np.sqrt(members.sum()) / sigma
+            if pooled >= bonferroni and pooled >= grown_region_bound(cells, FALSE_OPENINGS / 2, CELL_Z, GROW_Z,
+                                                                     CELL_POINTS):
                 # the edges start from the seeds' box where it spans two cells each way: a path
                 # of cells grown through noise may run on past the opening's edge
                 seed_rows, seed_cols = np.nonzero(seeds)
