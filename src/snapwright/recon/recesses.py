@@ -29,11 +29,11 @@ parent's plane, with the child's outline cut out of the parent (5.6.5, Hierarchi
    placed together where a likelihood ratio test accepts it and each edge's own points agree with
    the line (:func:`align_edges`). Rectangles
    that overlap once placed are one opening found twice, placed again from their joint box. A
-   surface facing like a reveal that runs on in front of the wall (a balcony's slab under a door)
-   is not one, but within the noise of one: behind the wall its noise tail mixes with the
-   reveal's points, each weighed by how likely its height off the wall makes it the reveal's,
-   and the wall it hides (from its top to its underside) sends no points across the edge
-   (:meth:`Edge.cost`). An edge sees the points within reach of where it stands, so the edges are
+   surface facing like a reveal that runs on in front of the wall (a balcony's slab under a door,
+   its parapet beside it) is not one, but within the noise of one: behind the wall its noise
+   tail mixes with the reveal's points, each weighed by how likely its height off the wall makes
+   it the reveal's, and the wall it hides (from its top to its underside) sends no points across
+   the edge (:meth:`Edge.cost`). An edge sees the points within reach of where it stands, so the edges are
    placed again in rounds until the box settles.
 4. Each opening becomes a hole loop in its wall (all of a wall's holes in one triangulation, as
    ``snap.close._open_face_under`` cuts a chimney's loop into its roof), four reveals from the
@@ -286,13 +286,16 @@ def _fitted(box: np.ndarray, flat: np.ndarray, offset: np.ndarray, depth: float,
                 box[side, axis] = edges[axis, side].position
             if box[1, axis] - box[0, axis] < cell:
                 return None
-        # the depth from the points clear of the blurred edges
+        # the depth from the points clear of the blurred edges; a box still growing from a few
+        # seed cells may have too few of them yet, and keeps its depth for the next round
         inside = near[np.all((flat[near] > box[0] + 2 * sigma) & (flat[near] < box[1] - 2 * sigma), axis=1)]
-        if len(inside) < CELL_POINTS:
-            return None
-        depth = -float(offset[inside].mean())
+        if len(inside) >= CELL_POINTS:
+            depth = -float(offset[inside].mean())
         if np.abs(box - start).max() < sigma / 8:
             break
+    # the settled box's pane must stand out of the wall as a flagged cell does
+    if len(inside) < CELL_POINTS or abs(depth) * np.sqrt(len(inside)) / sigma < CELL_Z:
+        return None
     for edge in edges.values():
         edge.depth = depth
     return Recess(box, depth, edges, box.copy())
@@ -324,10 +327,13 @@ def _edge(box: np.ndarray, flat: np.ndarray, offset: np.ndarray, depth: float, a
         on = alike & (np.abs(where[:, axis] - position) < reach)
         between = on & (height > -depth - 3 * sigma) & (height < 3 * sigma)
         front = (height >= 3 * sigma) & (height < 6 * sigma)
-        if np.sum(on & front) > REVEAL_SPILL * between.sum():
+        # a surface whose noise tail reaches the reveal's points: within 3 sigma of their window
+        spread = alike & front & (np.abs(where[:, axis] - position) < reach + 3 * sigma)
+        if np.sum(spread) > REVEAL_SPILL * between.sum():
             # a reveal ends at the wall: a surface facing its way runs on in front of it (a
-            # balcony's slab under a door's sill), and its noise tail mixes with the reveal
-            edge.front = _level(where[alike & front, axis], position, reach, sigma)
+            # balcony's slab under a door's sill, its parapet beside the door), and its noise
+            # tail mixes with the reveal
+            edge.front = _level(where[alike & front, axis], position, reach + 3 * sigma, sigma)
             edge.share = reveal_share(height[between], depth, sigma)
             # its underside faces the other way, outside the top by the surface's thickness
             underside = span & (facing[:, axis] * edge.inward <= -FACING) & front
@@ -410,8 +416,10 @@ def align_edges(walls: list[tuple[Plane, list[Recess]]], sigma: float) -> int:
             for line in _chains(alike, lambda m: m[0], lambda *_: 4 * sigma):
                 moved += _joint(line, sigma)
     everything = [recess for _, recesses in walls for recess in recesses]
-    for recesses in _chains(everything, lambda r: np.ptp(r.box[:, 0]), lambda a, b: _type_gap(a, b, 0, sigma)):
-        moved += _common_width(recesses, sigma)
+    # a type's openings agree in both sizes: a door as wide as the windows is not of their type
+    for tall in _chains(everything, lambda r: np.ptp(r.box[:, 1]), lambda a, b: _type_gap(a, b, 1, sigma)):
+        for recesses in _chains(tall, lambda r: np.ptp(r.box[:, 0]), lambda a, b: _type_gap(a, b, 0, sigma)):
+            moved += _common_width(recesses, sigma)
     return moved
 
 
