@@ -78,6 +78,53 @@ def test_scattered_outliers_make_no_segment():
     assert np.sum(labels[part == 2] >= 0) < 0.05 * np.sum(part == 2)
 
 
+def _tip_scene(seed, shape):
+    """The 12 x 8 m roof and, 2 m above it, a vertical face of the noise's ~70 points, both with
+    isotropic noise and their true normals (as the synthetic scans): a gable's tip 1.5 cells high
+    and 3.7 wide (``triangle``, the dormer's back above the main ridge) or a strip 0.4 cells wide
+    (``strip``, a reveal's width). (points, normals, part) with part 0 roof, 1 face."""
+    rng = np.random.default_rng(seed)
+    cell = 5 * SPACING
+    roof_count = int(12 * 8 / SPACING ** 2)
+    roof = np.column_stack([rng.uniform(0, 1, (roof_count, 2)) * (12, 8), np.zeros(roof_count)])
+    if shape == "triangle":
+        base, height = 1.1, 1.5 * cell
+        count = int(base * height / 2 / SPACING ** 2)
+        a, b = rng.uniform(0, 1, (2, count))
+        fold = a + b > 1     # uniform on the parallelogram, folded onto the triangle
+        a[fold], b[fold] = 1 - a[fold], 1 - b[fold]
+        flat = np.outer(a, [base, 0]) + np.outer(b, [base / 2, height])
+    else:
+        width, length = 0.4 * cell, 2.0
+        count = int(width * length / SPACING ** 2)
+        flat = rng.uniform(0, 1, (count, 2)) * (length, width)
+    face = np.column_stack([4 + flat[:, 0], np.full(count, 3.0), 2 + flat[:, 1]])
+    points = np.vstack([roof, face]) + rng.normal(0, NOISE, (roof_count + count, 3))
+    normals = np.repeat([[0, 0, 1.0], [0, -1.0, 0]], [roof_count, count], axis=0)
+    return points, normals, np.repeat([0, 1], [roof_count, count])
+
+
+def test_a_gable_tip_a_cell_high_becomes_a_segment_and_a_narrower_strip_does_not():
+    """A triangle's variance across its height h is h^2 / 18, not a strip's h^2 / 12, and its ~70
+    points never fill a 3 x 3 block of whole cells: the tip was refused (so was the dormer's back
+    above the main ridge, seeds 4 and 6, and those houses stayed open). A strip of as many points
+    under half a cell wide stays unclaimed."""
+    for seed in range(3):
+        for shape in ("triangle", "strip"):
+            points, normals, part = _tip_scene(seed, shape)
+            diagonal = float(np.linalg.norm(np.ptp(points, axis=0)))
+            settings = RansacSettings(0.01 * diagonal, 5 * SPACING, 300)
+            labels, planes = segment_planes(points, normals, settings)
+            mine = labels[part == 1]
+            assert 30 < len(mine) < settings.min_points
+            if shape == "strip":
+                assert np.all(mine < 0) and len(planes) == 1, f"seed {seed}: the strip made a segment"
+                continue
+            assert len(planes) == 2 and np.mean(mine == 1) > 0.9, f"seed {seed}: the tip made no segment"
+            assert np.all(part[labels == 1] == 1)
+            assert abs(planes[1][0][1]) > np.cos(np.radians(8))
+
+
 @functools.lru_cache(maxsize=1)
 def _dormer_segments():
     """accept_snap's scan of the dormer house, seed 1, segmented with the pipeline's defaults."""

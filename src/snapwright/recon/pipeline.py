@@ -34,6 +34,7 @@ from snapwright.recon.ransac import RansacSettings, segment_planes
 from snapwright.recon.straighten import StraightenSettings, straighten_ring
 from snapwright.recon.protrusions import model_protrusions, plate_pieces, thin_plates
 from snapwright.recon.recesses import model_openings
+from snapwright.recon.small_faces import faces_in_openings
 from snapwright.snap import SnapSettings, Weights, model_polygons, snap_polygons
 from snapwright.snap.lod1 import lod1_block
 
@@ -259,9 +260,15 @@ def _reconstruct(cloud: PointCloud, debug_dir, progress, **params) -> Reconstruc
         # for a segment (recon.protrusions)
         small = {k for k, index in enumerate(members) if len(index) < int(resolved["min_points"])}
         on_plates = _on_plates(plates, small, members, labels, points, tree, resolved["cluster_epsilon"])
-        snapped = snapped_soup([p for p in polygons if p.segment not in plates and p.segment not in on_plates])
+        band = resolved["epsilon"] + 3 * noise   # how far behind its wall recon.recesses finds a pane
+        # a recessed window's reveals, seen through its wall, are the openings stage's to model
+        reveals = faces_in_openings(small, planes, members, points, normals, noise, band,
+                                    resolved["cluster_epsilon"], normal_threshold=settings.normal_threshold
+                                    ) if settings.openings and small else set()
+        left_out = plates.keys() | on_plates | reveals
+        snapped = snapped_soup([p for p in polygons if p.segment not in left_out])
         if plates and not _closes(snapped):
-            plates, snapped = {}, snapped_soup(polygons)   # not closed without them either: as before
+            plates, snapped = {}, snapped_soup([p for p in polygons if p.segment not in reveals])   # as before
         if small and not snapped.report["watertight"]:
             # the small faces are phase 1's second look (recon.small_faces): a building that closes
             # without them is not left open for them (balconies scanned without oriented normals,
@@ -271,12 +278,12 @@ def _reconstruct(cloud: PointCloud, debug_dir, progress, **params) -> Reconstruc
                 snapped = without
                 snapped.report["small_faces_dropped"] = len(small)
         model, mesh, snapping = snapped.polygons, snapped.mesh, snapped.report
+        snapping["reveals_left_to_openings"] = len(reveals)
         lap("snapping")
         if settings.openings and snapping["watertight"] and snapping["closure"] == "snapped":
             # recessed windows and doors: within the RANSAC band their panes were the walls' points
             report("openings", 0.9)
-            opened = model_openings(mesh, snapped.soup, points, normals, noise,
-                                    band=resolved["epsilon"] + 3 * noise, rim=spacing)
+            opened = model_openings(mesh, snapped.soup, points, normals, noise, band=band, rim=spacing)
             if opened.modeled:
                 mesh, model = opened.mesh, model_polygons(opened.mesh, snapped.soup)
                 snapping["faces"] = len(mesh.faces)

@@ -353,7 +353,8 @@ def _level(across: np.ndarray, position: float, reach: float, sigma: float, leas
     if len(near) < least:
         return None
     middle = float(np.median(near))
-    return float(near[np.abs(near - middle) < 3 * sigma].mean())
+    kept = near[np.abs(near - middle) < 3 * sigma]
+    return float(kept.mean()) if len(kept) else middle   # an even few further apart than 6 sigma
 
 
 def reveal_share(height: np.ndarray, depth: float, sigma: float) -> np.ndarray:

@@ -7,7 +7,8 @@ search dearer (the stopping rule draws in inverse proportion to the support, eac
 all unclaimed points). Here only the unclaimed points are looked at again, split into clusters of
 neighbours whose normals agree; each cluster's robust plane becomes a segment when its members
 pass :meth:`Leftover.is_face`, a support derived from the noise, the members' extent and the
-chance of a plane made by clutter, instead of a constant.
+chance of a plane made by clutter, instead of a constant. Those that are a recessed window's
+reveals, seen through its wall, are told apart (:func:`faces_in_openings`) for the openings stage.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from scipy import ndimage, sparse, stats
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
+from snapwright.export.semantics import ROOF_SINE
 from snapwright.geometry import plane_frame
 from snapwright.model import Plane
 from snapwright.recon.planes import claimed_noise, lmeds_plane, median_deviation
@@ -149,17 +151,23 @@ class Leftover:
         """Whether the cluster is wide and large enough for a face that :meth:`is_face` could accept:
         its middle principal spread bounds any face's narrow one, its points any face's count."""
         spread = np.linalg.eigvalsh(np.cov(self.points[cluster].T))[1]
-        return self._wide_enough(len(cluster), self.noise, self._face_spread(spread, len(cluster)))
+        return self._wide_enough(len(cluster), self.noise, self._face_spread(spread))
 
-    def _face_spread(self, variance: float, n: int) -> float:
+    def _face_spread(self, variance: float) -> float:
         """The face's own standard deviation along an in-plane axis from the points' ``variance``
-        along it: Z sampling errors below (a variance of n points is uncertain by sqrt(2 / n) of
-        itself, the normal case, more than for evenly spread points), less the noise's share."""
-        return float(np.sqrt(max(variance * (1 - Z * np.sqrt(2 / n)) - self.noise ** 2, 0.0)))
+        along it, the isotropic noise's share taken off (unbiased for the variance). No sampling
+        margin: the tilt test puts its Z standard errors on the tilt, and at the scan's noise a
+        0.35 m gable tip's spread (sd 0.08 m under noise 0.1 m, 50 points) lies 1.5 standard errors
+        above zero, so a lower bound would refuse every face that narrow whatever its support."""
+        return float(np.sqrt(max(variance - self.noise ** 2, 0.0)))
 
     def _wide_enough(self, n: int, sigma: float, r_minor: float) -> bool:
+        """The plane's tilt across the narrow axis, sigma / (sqrt(n) r_minor), Z times within the
+        normal cone, and the face possibly a bitmap cell wide: sqrt(18) r_minor is the widest a face
+        of that spread is when its narrow profile is linear (a triangle's variance is w^2 / 18, a
+        trapezoid's between that and a strip's w^2 / 12), so a gable's tip a cell high passes."""
         cone = np.tan(np.arccos(self.settings.normal_threshold))
-        return Z * sigma <= cone * np.sqrt(n) * r_minor and np.sqrt(12) * r_minor >= self.settings.cluster_epsilon
+        return Z * sigma <= cone * np.sqrt(n) * r_minor and np.sqrt(18) * r_minor >= self.settings.cluster_epsilon
 
     def claim(self, members: np.ndarray) -> None:
         self.free[np.searchsorted(self.index, members)] = False
@@ -169,11 +177,11 @@ class Leftover:
 
         * Defined: the plane's tilt across the members' narrow axis, sigma / (sqrt(n) r_minor) for
           n points of noise sigma and in-plane standard deviation r_minor (the noise's share taken
-          off, Z sampling errors below the estimate), stays Z times within the cone of point
-          normals the members were chosen by, and the face (sqrt(12) r_minor wide) is no narrower
-          than a cell of the connectivity bitmap, the resolution the segmentation works at (a
-          strip along an edge, a window's reveal), and somewhere fills a cell and its eight
-          neighbours on that bitmap (a U of parapet tops spreads wide but is narrow everywhere).
+          off), stays Z times within the cone of point normals the members were chosen by, and the
+          face (up to sqrt(18) r_minor wide, a triangle's width) may be as wide as a cell of the
+          connectivity bitmap, the resolution the segmentation works at (a strip along an edge, a
+          window's reveal), and somewhere covers a cell-wide square of that bitmap's half cells
+          (a U of parapet tops spreads wide but is narrow everywhere).
         * As noisy as the segments found: sigma within Z standard errors of their noise (a slice
           through two faces meeting at an edge scatters more).
         * No chance plane: clutter as dense as the unclaimed points on either side of the slab
@@ -187,7 +195,7 @@ class Leftover:
         sigma = 1.4826 * median_deviation(residual)
         u, v = plane_frame(normal)
         flat = np.column_stack([points @ u, points @ v])
-        r_minor = self._face_spread(np.linalg.eigvalsh(np.cov(flat.T))[0], n)
+        r_minor = self._face_spread(np.linalg.eigvalsh(np.cov(flat.T))[0])
         if not self._wide_enough(n, sigma, r_minor) or not self._fills_a_cell(flat):
             return False
         if sigma > self.noise * (1 + Z * MAD_ERROR / np.sqrt(n)):
@@ -201,10 +209,12 @@ class Leftover:
         return not self._parallel_neighbour(members, normal, offset)
 
     def _fills_a_cell(self, flat: np.ndarray) -> bool:
-        """Whether the members' bitmap (cells of cluster_epsilon in the plane) has a cell whose eight
-        neighbours are occupied too: three cells wide somewhere both ways, not only spread wide
-        (a U of thin rails)."""
-        cell = np.floor((flat - flat.min(axis=0)) / self.settings.cluster_epsilon).astype(np.int64)
+        """Whether the members' bitmap of half cells (cluster_epsilon / 2 in the plane) has a half
+        cell whose eight neighbours are occupied too: somewhere points all round a square a cell
+        wide, not only spread wide (a U of rails under half a cell wide never is). A block of
+        whole cells would ask for points across more than two cells both ways, which a gable's
+        tip a cell high (under two cells' area) never has."""
+        cell = np.floor((flat - flat.min(axis=0)) / (self.settings.cluster_epsilon / 2)).astype(np.int64)
         occupied = np.zeros(tuple(cell.max(axis=0) + 1), dtype=bool)
         occupied[cell[:, 0], cell[:, 1]] = True
         return bool(ndimage.binary_erosion(occupied, structure=np.ones((3, 3), dtype=bool)).any())
@@ -251,3 +261,77 @@ def facing(cosines: np.ndarray) -> int:
     ``cosines`` with it), 0 where they do not agree (unoriented normals)."""
     ahead = float(np.mean(cosines > 0))
     return 1 if ahead >= 0.9 else -1 if ahead <= 0.1 else 0
+
+
+def faces_in_openings(small: set[int], planes: list[Plane], members: list[np.ndarray], points: np.ndarray,
+                      normals: np.ndarray, noise: float, band: float, cell: float,
+                      probability: float = 0.01, normal_threshold: float = 0.9) -> set[int]:
+    """The ``small`` segments that are an opening's side faces (a window's reveals), which
+    ``recon.recesses`` models from the points after the snap: left in phase 1's soup they are
+    open fragments and folds of the snapped wall.
+
+    ``planes`` face outwards; a face is a reveal of the segment ``w`` (a wall, not small, not
+    parallel to the face within ``normal_threshold``) when
+    * its points lie behind ``w``, their mean distance more than Z standard errors inside, and on
+      average within ``band`` of it (the openings stage's reach: the reveals of a deeper pane, a
+      segment of its own, are phase 1's);
+    * it stands inside an opening, not at an edge of ``w``: the points with normals along ``w``'s
+      within ``band`` of it (the wall, and the pane its segment holds) lie on both sides of the
+      face's line in ``w``, in strips a ``cell`` wide beyond Z ``noise`` of it, along the face. At
+      a convex corner (a dormer's cheek behind its front) ``w`` lies on one side only and the
+      other strip gets only the noise's tail: the sparser strip must hold more points than that
+      tail puts there but with ``probability``.
+    The openings' hierarchy is the thesis's (5.6.5); telling reveals apart in phase 1 is not from it.
+    """
+    # recon.recesses opens walls only (roof windows sit flush with or above their roof)
+    walls = [w for w in range(len(planes)) if w not in small and abs(planes[w].normal[2]) <= ROOF_SINE]
+    facing_way = {}
+    for w in walls:
+        plane = planes[w]
+        facing_way[w] = np.flatnonzero((np.abs(points @ plane.normal - plane.offset) <= band)
+                                       & (np.abs(normals @ plane.normal) >= normal_threshold))
+    found = set()
+    for k in small:
+        face, normal = points[members[k]], planes[k].normal
+        for w in walls:
+            if abs(float(normal @ planes[w].normal)) >= normal_threshold:
+                continue
+            if _behind_within(face @ planes[w].normal - planes[w].offset, band) and \
+                    _both_sides(face, normal, planes[w], points[facing_way[w]], noise, cell, probability):
+                found.add(k)
+                break
+    return found
+
+
+def _behind_within(distance: np.ndarray, band: float) -> bool:
+    """Whether points at these signed ``distance``\\ s off an outward plane lie behind it (the mean
+    Z standard errors below zero) and on average within ``band`` of it."""
+    mean = float(distance.mean())
+    return -band <= mean < -Z * float(distance.std(ddof=1)) / np.sqrt(len(distance))
+
+
+def _both_sides(face: np.ndarray, normal: np.ndarray, wall: Plane, near: np.ndarray, noise: float, cell: float,
+                probability: float) -> bool:
+    """Whether the points ``near`` ``wall`` lie on both sides of the ``face``'s line in the wall's
+    plane (see :func:`faces_in_openings`), along the face less a noise's width at each end.
+
+    Where the face is not in an opening, the sparser strip gets only the noise's tails: of the
+    points across the face's line (a fraction sf(Z) of the denser strip's) and of what runs across
+    the face's ends (the wall beside a sill, ``noise`` (phi(1) - sf(1)) deep past each end into the
+    strip, at the denser strip's density)."""
+    line = normal - (normal @ wall.normal) * wall.normal
+    line /= np.linalg.norm(line)
+    along = np.cross(wall.normal, line)
+    # the face's length from its points' variance along it (a strip's L^2 / 12 plus the noise's)
+    extent = face @ along
+    length = np.sqrt(12 * max(float(np.var(extent, ddof=1)) - noise ** 2, 0.0)) - 2 * noise
+    if length <= 0:
+        return False
+    position = np.abs(near @ along - float(extent.mean()))
+    beside = near[position <= length / 2] @ line - float(np.mean(face @ line))
+    reach = Z * noise
+    front = int(np.count_nonzero((beside > reach) & (beside <= reach + cell)))
+    back = int(np.count_nonzero((beside < -reach) & (beside >= -reach - cell)))
+    end_tail = 2 * noise * (stats.norm.pdf(1.0) - stats.norm.sf(1.0)) / length
+    tail = max(front, back) * (stats.norm.sf(Z) + end_tail)
+    return min(front, back) > stats.poisson.isf(probability, tail)
