@@ -5,48 +5,19 @@ from __future__ import annotations
 
 import numpy as np
 
-from snapwright.model import Plane
+from door_scene import DEPTH, DOOR, SIGMA, WALL, door_scene
+
 from snapwright.recon.recesses import find_recesses, reveal_share
 
-SIGMA = 0.136          # metres: the accept_snap noise (0.005 D) on the balconies house
-DENSITY = 330.0        # points per square metre, as its walls are scanned
-DEPTH = 0.1            # the door's depth behind the wall
-WALL = Plane(np.array([0.0, -1.0, 0.0]), 0.0)     # the front wall y = 0; u = x, v = z
-DOOR = (1.0, 1.1, 2.0, 3.2)                       # x0, z0 (the sill), x1, z1
 SLAB = (0.4, 2.6, 1.4, 0.8, 1.0)                  # x0, x1, how far out, bottom, top: 0.1 m under the sill
 
 
-def _patch(rng, corner: np.ndarray, span_a: np.ndarray, span_b: np.ndarray) -> np.ndarray:
-    """Points on the parallelogram ``corner`` + [0, 1] ``span_a`` + [0, 1] ``span_b``, evenly."""
-    count = rng.poisson(DENSITY * np.linalg.norm(np.cross(span_a, span_b)))
-    a, b = rng.uniform(0, 1, (2, count, 1))
-    return corner + a * span_a + b * span_b
-
-
 def _scene(seed: int) -> tuple[np.ndarray, tuple]:
-    """Noisy points of the wall and the door's pane (facing the street, -y) and of the surfaces
-    across it with their normals: the door's four reveals and the slab's top and underside
-    running on in front (the wall behind the slab is hidden)."""
-    rng = np.random.default_rng(seed)
-    x0, z0, x1, z1 = DOOR
+    """The door with the slab's top and underside running on in front of the wall under it."""
     sx0, sx1, out, bottom, top = SLAB
-    wall = _patch(rng, np.array([0.0, 0.0, 0.0]), np.array([3.0, 0.0, 0.0]), np.array([0.0, 0.0, 4.0]))
-    in_door = (wall[:, 0] > x0) & (wall[:, 0] < x1) & (wall[:, 2] > z0) & (wall[:, 2] < z1)
-    wall[in_door, 1] = DEPTH
-    under_slab = (wall[:, 0] > sx0) & (wall[:, 0] < sx1) & (wall[:, 2] > bottom) & (wall[:, 2] < top)
-    behind = np.array([0.0, DEPTH, 0.0])
-    across = [(_patch(rng, np.array([x0, 0.0, z0]), np.array([x1 - x0, 0.0, 0.0]), behind), [0, 0, 1]),
-              (_patch(rng, np.array([x0, 0.0, z1]), np.array([x1 - x0, 0.0, 0.0]), behind), [0, 0, -1]),
-              (_patch(rng, np.array([x0, 0.0, z0]), np.array([0.0, 0.0, z1 - z0]), behind), [1, 0, 0]),
-              (_patch(rng, np.array([x1, 0.0, z0]), np.array([0.0, 0.0, z1 - z0]), behind), [-1, 0, 0]),
-              (_patch(rng, np.array([sx0, -out, top]), np.array([sx1 - sx0, 0.0, 0.0]), np.array([0.0, out, 0.0])),
-               [0, 0, 1]),
-              (_patch(rng, np.array([sx0, -out, bottom]), np.array([sx1 - sx0, 0.0, 0.0]), np.array([0.0, out, 0.0])),
-               [0, 0, -1])]
-    points = np.concatenate([p for p, _ in across])
-    normals = np.concatenate([np.tile(n, (len(p), 1)) for p, n in across]).astype(float)
-    noisy = lambda p: p + rng.normal(0, SIGMA, p.shape)    # noqa: E731
-    return noisy(wall[~under_slab]), (noisy(points), normals)
+    along, forth = np.array([sx1 - sx0, 0.0, 0.0]), np.array([0.0, out, 0.0])
+    return door_scene(seed, [(np.array([sx0, -out, top]), along, forth, [0, 0, 1]),
+                             (np.array([sx0, -out, bottom]), along, forth, [0, 0, -1])], (sx0, sx1, bottom, top))
 
 
 def test_a_sill_over_a_slab_is_placed_without_the_slabs_pull():
