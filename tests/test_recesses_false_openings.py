@@ -11,6 +11,7 @@ from snapwright.model import Plane
 from snapwright.recon import recesses
 from snapwright.recon.planes import CELL_POINTS, CELL_Z
 from snapwright.recon.recesses import FALSE_OPENINGS, GROW_Z, find_recesses
+from snapwright.recon import region_null
 from snapwright.recon.region_null import grown_region_bound
 
 WALL = Plane(np.array([0.0, -1.0, 0.0]), 0.0)
@@ -63,3 +64,15 @@ def test_a_shallow_small_pane_is_still_found(seed):
     assert found.depth > 0
     # its centre within 1.5 sigma: each edge rests on a step of 0.6 sigma blurred by sigma
     assert np.abs(found.box.mean(axis=0) - [4.0, 3.0]).max() <= 1.5 * SIGMA
+
+
+def test_the_simulation_kept_on_disk_gives_the_same_bound_and_a_read_only_cache_is_no_error(monkeypatch, tmp_path):
+    bounds = [grown_region_bound(cells, FALSE_OPENINGS / 2, CELL_Z, GROW_Z, CELL_POINTS) for cells in (60, 6000)]
+    for folder in (tmp_path / "cache", tmp_path / "cache", tmp_path / "file" / "below"):
+        (tmp_path / "file").write_text("a file where the cache folder would be")
+        monkeypatch.setenv("XDG_CACHE_HOME", str(folder))
+        region_null._noise_regions.cache_clear()   # a new process
+        again = [grown_region_bound(cells, FALSE_OPENINGS / 2, CELL_Z, GROW_Z, CELL_POINTS) for cells in (60, 6000)]
+        assert again == bounds
+    assert len(list((tmp_path / "cache" / "snapwright").glob("region_null-*.npy"))) == 1
+    region_null._noise_regions.cache_clear()

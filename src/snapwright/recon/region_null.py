@@ -10,18 +10,24 @@ round ``cell_points``, those under half of it left empty as the residual map lea
 rate per cell, and the pooled z whose expected count on a map of ``cells`` cells is ``level``.
 Beyond the simulated regions' tail the rate is extrapolated as an exponential (peaks over a
 threshold): the pooled z of the few largest minus the threshold's, whose mean is its scale.
+The simulation is seeded, so its result is kept on disk (the user's cache folder) for the next
+process: it takes a third of a 100k-point house's reconstruction.
 """
 
 from __future__ import annotations
 
+import os
+import tempfile
 from functools import lru_cache
+from pathlib import Path
 
 import numpy as np
 from scipy import ndimage
 
-SIDE = 2000       # the simulated map is SIDE x SIDE cells (0.4-1 s, once per process and setting)
+SIDE = 2000       # the simulated map is SIDE x SIDE cells (0.4-1 s, once per machine and setting)
 TAIL = 25         # the largest regions the exponential tail is fitted to
 SEED = 20240917   # the simulation's fixed seed: the bound is the same on every run
+VERSION = 1       # of the simulation: a change to it must change this, so old cached results go unused
 
 
 def grown_region_bound(cells: int, level: float, seed_z: float, grow_z: float, cell_points: int) -> float:
@@ -41,7 +47,31 @@ def grown_region_bound(cells: int, level: float, seed_z: float, grow_z: float, c
 
 @lru_cache(maxsize=4)
 def _noise_regions(seed_z: float, grow_z: float, cell_points: int) -> tuple[np.ndarray, int]:
-    """The pooled z of the regions a noise map yields, largest first, and the map's filled cells."""
+    """The pooled z of the regions a noise map yields, largest first, and the map's filled cells,
+    from the disk cache where an earlier process left them."""
+    cache = _cache_folder() / f"region_null-v{VERSION}-{SIDE}-{SEED}-{seed_z!r}-{grow_z!r}-{cell_points}.npy"
+    try:
+        kept = np.load(cache)
+        return kept[1:], int(kept[0])
+    except (OSError, ValueError, IndexError):
+        pass   # not there (or unreadable): simulate
+    pooled, filled = _simulated_regions(seed_z, grow_z, cell_points)
+    try:
+        cache.parent.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=cache.parent, suffix=".npy", delete=False) as handle:
+            np.save(handle, np.concatenate([[filled], pooled]))
+        os.replace(handle.name, cache)   # whole or not at all, whichever process writes first
+    except OSError:
+        pass       # a read-only home: the next process simulates again
+    return pooled, filled
+
+
+def _cache_folder() -> Path:
+    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "snapwright"
+
+
+def _simulated_regions(seed_z: float, grow_z: float, cell_points: int) -> tuple[np.ndarray, int]:
+    """The pooled z of the regions a seeded noise map yields, largest first, and its filled cells."""
     rng = np.random.default_rng(SEED)
     count = rng.poisson(cell_points, (SIDE, SIDE)).astype(np.float64)
     count[count < cell_points // 2] = 0
