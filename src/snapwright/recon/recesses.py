@@ -175,8 +175,8 @@ def find_recesses(plane: Plane, points: np.ndarray, sigma: float, reveals: tuple
     cells = int(filled.sum())
     if cells < 4:
         return []
-    # region_null's bound lies above Bonferroni's over the cells; its simulation (once per process)
-    # runs only when a region passes this cheaper one, which a bare wall's noise seldom does
+    # region_null's bound lies above Bonferroni's over the cells; its simulation (once per machine,
+    # then read from the cache folder) runs only when a region passes this cheaper one
     bonferroni = norm.isf(FALSE_OPENINGS / (2 * cells))
     flagged = np.zeros(shape, dtype=bool)
     for _ in range(TREND_ROUNDS):

@@ -285,11 +285,16 @@ def faces_in_openings(small: set[int], planes: list[Plane], members: list[np.nda
     """
     # recon.recesses opens walls only (roof windows sit flush with or above their roof)
     walls = [w for w in range(len(planes)) if w not in small and abs(planes[w].normal[2]) <= ROOF_SINE]
-    facing_way = {}
-    for w in walls:
-        plane = planes[w]
-        facing_way[w] = np.flatnonzero((np.abs(points @ plane.normal - plane.offset) <= band)
-                                       & (np.abs(normals @ plane.normal) >= normal_threshold))
+    facing_way: dict[int, np.ndarray] = {}
+
+    def near_wall(w: int) -> np.ndarray:
+        # the cloud's points along the wall, gathered only for walls some small face stands behind
+        if w not in facing_way:
+            plane = planes[w]
+            facing_way[w] = points[(np.abs(points @ plane.normal - plane.offset) <= band)
+                                   & (np.abs(normals @ plane.normal) >= normal_threshold)]
+        return facing_way[w]
+
     found = set()
     for k in small:
         face, normal = points[members[k]], planes[k].normal
@@ -297,7 +302,7 @@ def faces_in_openings(small: set[int], planes: list[Plane], members: list[np.nda
             if abs(float(normal @ planes[w].normal)) >= normal_threshold:
                 continue
             if _behind_within(face @ planes[w].normal - planes[w].offset, band) and \
-                    _both_sides(face, normal, planes[w], points[facing_way[w]], noise, cell, probability):
+                    _both_sides(face, normal, planes[w], near_wall(w), noise, cell, probability):
                 found.add(k)
                 break
     return found
