@@ -10,7 +10,8 @@ from snapwright.evaluate.faces import truth_regions
 from snapwright.geometry import closed_by_index
 from snapwright.model import Plane
 from snapwright.recon import reconstruct
-from snapwright.recon.protrusions import _spread, thin_plates
+from snapwright.recon.plates import thin_plates
+from snapwright.recon.protrusions import _spread
 from snapwright.synth import ScanSettings, simulate_scan
 from snapwright.synth.parts import box
 from snapwright.synth.surface import surface_mesh, union_pieces

@@ -32,7 +32,8 @@ from snapwright.recon.planes import claimed_noise
 from snapwright.recon.regularize import regularize_planes
 from snapwright.recon.ransac import RansacSettings, segment_planes
 from snapwright.recon.straighten import StraightenSettings, straighten_ring
-from snapwright.recon.protrusions import model_protrusions, plate_pieces, thin_plates
+from snapwright.recon.plates import thin_plates
+from snapwright.recon.protrusions import model_protrusions, plate_pieces
 from snapwright.recon.recesses import model_openings
 from snapwright.recon.small_faces import faces_in_openings
 from snapwright.snap import SnapSettings, Weights, model_polygons, snap_polygons

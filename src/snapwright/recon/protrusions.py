@@ -9,9 +9,9 @@ way their points face: each face's offset is the mean of its own points, with a 
 sigma / sqrt(n), a few millimetres for a few hundred points, so the thickness is resolved although
 the faces are not apart in position.
 
-1. :func:`thin_plates`: the segments whose points face both ways, the outer side's offset (the
-   points facing the plane's way) beyond the inner one's by more than the Bonferroni bound in
-   standard errors (unoriented normals on one surface give two groups at the same offset).
+1. :func:`snapwright.recon.plates.thin_plates`: the segments whose points face both ways, the outer
+   side's offset (the points facing the plane's way) beyond the inner one's by more than the
+   Bonferroni bound in standard errors (unoriented normals on one surface give two groups at the same offset).
 2. Those polygons are left out of the snapping, so the building closes without them
    (``recon.pipeline``); :func:`model_protrusions` then makes each (its points:
    :func:`plate_pieces`) a box in the frame of the nearest wall whose axes it is within 10
@@ -47,26 +47,15 @@ from snapwright.geometry import closed_by_index, connected_labels, newell_normal
 from snapwright.io.mesh import PolygonMesh
 from snapwright.model import PlanarPolygon, Plane
 from snapwright.recon.planes import CELL_POINTS
+from snapwright.recon.plates import PLATE_LEVEL, two_sided
 from snapwright.recon.recesses import FACING, best_trial, mesh_walls, with_holes
 from snapwright.snap.close import boundary_loops
 from snapwright.synth.parts import ConvexPart, Halfspace
 from snapwright.synth.surface import surface_mesh, union_pieces
 
-PLATE_SHARE = 0.2           # the fewer-facing side of a plate holds at least this share of its points
-PLATE_LEVEL = 0.01          # false plates expected over all segments of a cloud (Bonferroni level)
 PARALLEL = np.cos(np.radians(10.0))   # a plate this near a wall's axis is boxed in the wall's frame
 ON_PLANE = 1e-6             # metres: a box's face on its wall's plane (round-off of the welded model)
 UP = np.array([0.0, 0.0, 1.0])
-
-
-def thin_plates(planes: list[Plane], members: list[np.ndarray], points: np.ndarray,
-                normals: np.ndarray | None) -> dict[int, np.ndarray]:
-    """Segment index -> its points' indices, for the segments that hold both faces of a thin plate."""
-    if normals is None or not planes:
-        return {}
-    bound = norm.isf(PLATE_LEVEL / len(planes))
-    return {segment: index for segment, (plane, index) in enumerate(zip(planes, members))
-            if _two_sided(points[index], normals[index], plane.normal, bound)}
 
 
 def plate_pieces(polygons: list[PlanarPolygon], plates: dict[int, np.ndarray], points: np.ndarray,
@@ -81,20 +70,6 @@ def plate_pieces(polygons: list[PlanarPolygon], plates: dict[int, np.ndarray], p
             flat = polygon.plane.to_2d(points[index])
             pieces.append((polygon.plane, index[shapely.contains_xy(polygon.shape.buffer(reach), flat[:, 0], flat[:, 1])]))
     return pieces
-
-
-def _two_sided(points: np.ndarray, normals: np.ndarray, direction: np.ndarray, bound: float) -> bool:
-    """Whether ``points`` are both faces of a plate across ``direction``: each side (by the way
-    the normals face) holds ``PLATE_SHARE`` of them, the outer's mean offset beyond the inner's
-    by more than ``bound`` standard errors."""
-    outward = normals @ direction > 0
-    count = int(outward.sum())
-    if min(count, len(points) - count) < max(PLATE_SHARE * len(points), 2):
-        return False
-    offsets = points @ direction
-    out, inn = offsets[outward], offsets[~outward]
-    error = np.sqrt(out.var() / len(out) + inn.var() / len(inn))
-    return bool(error > 0 and (out.mean() - inn.mean()) / error > bound)
 
 
 @dataclass
@@ -127,7 +102,8 @@ def model_protrusions(mesh: PolygonMesh, plates: list[tuple[Plane, np.ndarray]],
                       normals: np.ndarray, sigma: float, reach: float, spare: np.ndarray | None = None
                       ) -> Protrusions:
     """``mesh`` (closed, welded) with the thin ``plates`` (each its plane and its points' indices,
-    :func:`thin_plates`) added as boxes standing on its walls; ``sigma`` is the points' noise.
+    :func:`snapwright.recon.plates.thin_plates`) added as boxes standing on its walls; ``sigma`` is
+    the points' noise.
 
     ``spare`` (indices of points no segment claimed) may hold plates too small for a segment
     (a balcony's side parapets under phase 1's min_points): those within the boxes' reach and
@@ -231,7 +207,7 @@ def _spare_plates(faces: list[_Face], bounds: np.ndarray, points: np.ndarray, no
     reach: per region of boxes whose bounds come within ``reach`` (one balcony's slab and
     parapet), the spare points inside it (grown by ``reach``: a face's noise reaches that far)
     facing along one of its first box's axes. Those ``clear`` (of the walls) are split where their
-    offsets along the axis leave a gap over ``reach``; a run that is two-sided (:func:`_two_sided`,
+    offsets along the axis leave a gap over ``reach``; a run that is two-sided (:func:`snapwright.recon.plates.two_sided`,
     at the Bonferroni level over the candidates) is a plate, with every facing point in its range."""
     grown = np.stack([bounds[:, 0] - reach, bounds[:, 1] + reach], axis=1)
     pairs = [(a, b) for a in range(len(bounds)) for b in range(a + 1, len(bounds))
@@ -255,7 +231,7 @@ def _spare_plates(faces: list[_Face], bounds: np.ndarray, points: np.ndarray, no
         return []
     bound = norm.isf(PLATE_LEVEL / len(candidates))
     return [(axis, index) for axis, index, test in candidates
-            if len(test) >= CELL_POINTS and _two_sided(points[test], normals[test], axis, bound)]
+            if len(test) >= CELL_POINTS and two_sided(points[test], normals[test], axis, bound)]
 
 
 def _spread(values: np.ndarray, sigma: float) -> tuple[float, float, float]:

@@ -22,7 +22,7 @@ from snapwright.export.semantics import ROOF_SINE
 from snapwright.geometry import plane_frame
 from snapwright.model import Plane
 from snapwright.recon.planes import claimed_noise, lmeds_plane, median_deviation
-from snapwright.recon.protrusions import thin_plates
+from snapwright.recon.plates import thin_plates
 
 Z = 3.0            # standard errors that make a small face's plane certain
 NEIGHBOURS = 8     # links per point when the unclaimed points are clustered
