@@ -10,6 +10,7 @@ import shapely
 from snapwright.errors import SnapwrightError
 from snapwright.geometry import edge_use_counts
 from snapwright.io import PointCloud, PolygonMesh
+from snapwright.model import PlanarPolygon, Plane
 from snapwright.model.ops import EditError
 from snapwright.model.project import Project
 from snapwright.synth.models import building_with_windows
@@ -454,3 +455,22 @@ def test_the_mesh_of_a_photo_networks_house_has_no_collapsed_slivers(tmp_path):
     for pid in drawn:
         assert shapely.Polygon(project.model.polygons[pid]["outer"]).area > 1e-4
     project.close()
+
+
+def test_a_sliver_welded_to_an_edge_is_left_out_of_the_mesh(tmp_path):
+    """Adjacency that welds two corners of a triangle to one vertex (a project saved after an edit
+    collapsed it) leaves the triangle no area: the mesh skips it and keeps the rest."""
+    ground = Plane(np.array([0.0, 0.0, 1.0]), 0.0)
+    square = PlanarPolygon(ground, np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]))
+    sliver = PlanarPolygon(ground, np.array([[1.0, 0.0], [1.0, 0.001], [2.0, 0.0005]]))
+    project = Project.from_polygons(tmp_path / "sliver.snapwright", [square, sliver], r_max=1e-6)
+    try:
+        first, second = sorted(project.model.polygons)
+        # both of the sliver's corners at x = 1 welded to the square's corner (1, 0)
+        project.model.state["adjacency"] = {"vv": [[second, 0, 0, first, 0, 1], [second, 0, 1, first, 0, 1]],
+                                            "ve": [], "vf": []}
+        mesh = project.mesh()
+        assert mesh.objects == [f"polygon_{first}"]
+        assert len(set(mesh.faces[0].tolist())) == 4
+    finally:
+        project.close()
