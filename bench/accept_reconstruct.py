@@ -15,6 +15,7 @@ efficient estimator for isotropic Gaussian noise, so where the oracle misses 0.2
 segmentation can be expected to meet it: that is the statistical floor of the criterion.
 
     .venv/bin/python bench/accept_reconstruct.py [--seeds 3] [--holes 3 --outliers 0.01] [--verbose]
+                                                 [--types dormer ...]
 """
 
 from __future__ import annotations
@@ -43,11 +44,13 @@ def main() -> None:
     parser.add_argument("--holes", type=int, default=0)
     parser.add_argument("--outliers", type=float, default=0.0)
     parser.add_argument("--verbose", action="store_true", help="print every failing face and what it misses")
+    parser.add_argument("--types", nargs="+", choices=sorted(BUILDING_TYPES), default=sorted(BUILDING_TYPES),
+                        help="the building types to check (default: all)")
     args = parser.parse_args()
     passed = {name: 0 for name in CRITERIA}
     oracle = {"normal <= 0.2 deg": 0, "offset <= 0.0002 D": 0}
     faces = complete = unseen = stray = 0
-    for kind in sorted(BUILDING_TYPES):
+    for kind in args.types:
         for seed in range(args.seeds):
             truth = make_building(kind, seed)
             scan = simulate_scan(truth, ScanSettings(noise=0.005, scanners="all", seed=seed, holes=args.holes,
@@ -78,7 +81,7 @@ def main() -> None:
                           f"{face.polygons} polygon(s), normal {face.normal_degrees:.3f} deg, offset "
                           f"{face.offset:.6f} D, worst corner {face.corner_error:.4f} D, "
                           f"{face.vertices} vertices of {face.truth_vertices} ({face.unseen_corners} corners unseen)")
-    print(f"{faces} truth faces with >= 1% of the points ({len(BUILDING_TYPES)} types x {args.seeds} seeds, "
+    print(f"{faces} truth faces with >= 1% of the points ({len(args.types)} types x {args.seeds} seeds, "
           f"holes {args.holes}, outliers {args.outliers:.0%})")
     for name, count in passed.items():
         floor = f"   least squares on the face's own points: {oracle[name]:4d} ({oracle[name] / faces:.0%})" \

@@ -122,3 +122,99 @@ def test_the_dormer_house_comes_nearer_the_truth():
     assert result.snapping["watertight"] and len(set(result.mesh.objects)) == 18   # the truth's faces
     # its chimney's and dormer's faces were off by up to 0.0016 D with every segment's own fit
     assert evaluate_against_reference(result.mesh, truth, samples=50_000)["model_to_reference"]["max"] < 0.001
+
+
+def _mirrored(rng, corner, across, down, count, noise):
+    """``count`` points on the parallelogram corner + s across + t down, in pairs off the plane by
+    +e and -e (e normal with deviation ``noise``): the least-squares plane is the true one exactly,
+    while the points' spread tells the noise as any scan's would. Returns (points, unit normal up)."""
+    normal = np.cross(across, down)
+    normal /= np.linalg.norm(normal) * (1 if normal[2] >= 0 else -1)
+    st = rng.uniform(0, 1, (count // 2, 2))
+    clean = corner + st[:, :1] * across + st[:, 1:] * down
+    off = rng.normal(0, noise, (count // 2, 1)) * normal
+    return np.vstack([clean + off, clean - off]), normal
+
+
+def _house_with_dormer(dormer_pitch: float, roof_pitch: float = 38.2, dormer_points: int = 400):
+    """A 10 x 8 m box's walls, a gable roof of ``roof_pitch`` degrees (thousands of points a side)
+    and a dormer's two sides of ``dormer_pitch`` (``dormer_points`` over 1.5 m of fall each):
+    (points, members, planes, true normals); the dormer's sides are the last two."""
+    rng = np.random.default_rng(5)
+    p, q = np.radians(roof_pitch), np.radians(dormer_pitch)
+    rise = 4 * np.tan(p)
+    faces = [_mirrored(rng, np.zeros(3), np.array([10.0, 0, 0]), np.array([0.0, 0, 3]), 4000, NOISE),
+             _mirrored(rng, np.array([0.0, 8, 0]), np.array([10.0, 0, 0]), np.array([0.0, 0, 3]), 4000, NOISE),
+             _mirrored(rng, np.zeros(3), np.array([0.0, 8, 0]), np.array([0.0, 0, 3]), 4000, NOISE),
+             _mirrored(rng, np.array([10.0, 0, 0]), np.array([0.0, 8, 0]), np.array([0.0, 0, 3]), 4000, NOISE),
+             _mirrored(rng, np.array([0.0, 0, 3]), np.array([10.0, 0, 0]), np.array([0.0, 4, rise]), 8000, NOISE),
+             _mirrored(rng, np.array([0.0, 8, 3]), np.array([10.0, 0, 0]), np.array([0.0, -4, rise]), 8000, NOISE),
+             # the dormer's sides face along x, mirrored about its ridge at x = 5
+             _mirrored(rng, np.array([3.8, 1, 4]), np.array([0.0, 2, 0]), 1.5 * np.array([np.cos(q), 0, np.sin(q)]),
+                       dormer_points, NOISE),
+             _mirrored(rng, np.array([6.2, 1, 4]), np.array([0.0, 2, 0]), 1.5 * np.array([-np.cos(q), 0, np.sin(q)]),
+                       dormer_points, NOISE)]
+    points = np.vstack([f for f, _ in faces])
+    ends = np.cumsum([0] + [len(f) for f, _ in faces])
+    members = [np.arange(a, b) for a, b in zip(ends[:-1], ends[1:])]
+    truth = [n for _, n in faces]
+    return points, members, _fitted(points, members, truth), truth
+
+
+def _slope(normal) -> float:
+    return float(np.degrees(np.arccos(min(1.0, abs(normal[2])))))
+
+
+def _pitch_deviation(points, index, plane) -> float:
+    """The standard deviation (degrees) of a face's least-squares slope: sigma / the root of its
+    points' squared spread along the fall line."""
+    fall = np.array([0, 0, 1.0]) - plane.normal[2] * plane.normal
+    spread = (points[index] - points[index].mean(axis=0)) @ (fall / np.linalg.norm(fall))
+    sigma = 1.4826 * np.median(np.abs(plane.distance(points[index])))
+    return float(np.degrees(sigma / np.sqrt(spread @ spread)))
+
+
+def test_a_dormer_pitch_the_test_cannot_reject_but_more_likely_real_stays_its_own():
+    """The dormer house's case (accept_reconstruct, seed 0: the dormer 0.5 degrees steeper than the
+    roof, pooled into it by the 3-deviation test): the dormer pair's slope 0.25 degrees off the
+    roof's is about 2.6 of the pair's deviations, which the test passes; pooling would move the
+    pair by all of it, further than the 1.4 deviations it could gain. The pair keeps its own pitch."""
+    points, members, planes, _ = _house_with_dormer(38.45)
+    deviation = np.hypot(*[_pitch_deviation(points, members[k], planes[k]) for k in (6, 7)]) / 2
+    assert 1.5 < 0.25 / deviation < 3.0     # the premise: between the bound (sqrt 2) and the test's 3
+    result = regularize_planes(planes, members, points)
+    for k in (6, 7):
+        assert result.relations[k] == "frame pitch"
+        assert abs(_slope(result.planes[k].normal) - 38.45) < 1e-3
+    for k in (4, 5):
+        assert abs(_slope(result.planes[k].normal) - 38.2) < 1e-3
+
+
+def test_a_dormer_pitch_within_its_deviation_of_the_roof_takes_the_roof_pitch():
+    points, members, planes, _ = _house_with_dormer(38.3)
+    result = regularize_planes(planes, members, points)
+    for k in (6, 7):
+        # one deviation off: pooled with the roof, which its few points cannot move
+        assert result.relations[k] == "frame pitch"
+        assert abs(_slope(result.planes[k].normal) - 38.2) < 0.01
+
+
+def test_a_well_determined_part_as_far_off_in_its_deviations_shares_the_roof_pitch():
+    """Sides of 20 times the points (a hip's triangles): 2.5 of their deviations is 0.05 degrees,
+    which pooling costs them at most; they take the roof's pitch exactly, as the test allows."""
+    points, members, planes, _ = _house_with_dormer(38.25, dormer_points=8000)
+    deviation = np.hypot(*[_pitch_deviation(points, members[k], planes[k]) for k in (6, 7)]) / 2
+    assert 1.5 < 0.05 / deviation < 3.0
+    result = regularize_planes(planes, members, points)
+    for k in (4, 5, 6, 7):
+        assert abs(_slope(result.planes[k].normal) - _slope(result.planes[4].normal)) < 1e-9
+
+
+def test_a_lone_small_face_as_far_off_takes_the_roof_pitch():
+    """One dormer side alone (its mirror left out), 0.3 degrees off: 2.3 of its own deviations, no
+    part of its own, which the test lets pool."""
+    points, members, planes, _ = _house_with_dormer(38.5)
+    assert 1.5 < 0.3 / _pitch_deviation(points, members[6], planes[6]) < 3.0
+    result = regularize_planes(planes[:7], members[:7], points)
+    assert result.relations[6] == "frame pitch"
+    assert abs(_slope(result.planes[6].normal) - _slope(result.planes[4].normal)) < 1e-9

@@ -7,7 +7,8 @@ ring runs along the points of another segment, the edges are known better: each 
 this segment's plane meets that neighbour's (the line 5.5.1 judges matches against), and the
 corners are consecutive lines' crossings, as in 5.4.3's corner detection. The ring from the lines
 replaces the straightened one where the segment's own points agree with its edges (a mass balance
-across each, recon.edges) and straightening strayed from it by more than its own tolerance.
+across each, recon.edges) and straightening strayed from it, or put a corner, further than its own
+tolerance from it.
 """
 
 from __future__ import annotations
@@ -87,9 +88,12 @@ class NeighbourLines:
                 np.max(_edge_shifts(inside_left, balanced)) > self.d_max * EDGE_TOLERANCE:
             return ring
         # where straightening agrees with the lines within its tolerance its ring stays (the snap
-        # moves it onto them): only a lost corner or edge is put back
-        if shapely.hausdorff_distance(shapely.LinearRing(corners), shapely.LinearRing(ring)) <= \
-                straightened_at * EDGE_TOLERANCE:
+        # moves it onto them): only a lost corner or edge is put back, or a corner slid along its
+        # edges (the two rings then lie close while their corners do not: a dormer's front wall
+        # whose apex straightening put 0.2 m down one roof edge)
+        tolerance = straightened_at * EDGE_TOLERANCE
+        if shapely.hausdorff_distance(shapely.LinearRing(corners), shapely.LinearRing(ring)) <= tolerance and \
+                shapely.hausdorff_distance(shapely.MultiPoint(corners), shapely.MultiPoint(ring)) <= tolerance:
             return ring
         return corners if np.sign(signed_area(corners)) == np.sign(signed_area(ring)) else corners[::-1]
 
@@ -146,7 +150,10 @@ class NeighbourLines:
 
 def _runs(owner: np.ndarray, raw: np.ndarray, shortest: float) -> list[int] | None:
     """The neighbours in ring order, one per run of vertices; a run shorter than ``shortest`` (a
-    corner where two neighbours' reaches overlap) goes to the runs beside it."""
+    corner where two neighbours' reaches overlap) goes to the runs beside it, and so does a run
+    under twice that between two runs of one neighbour (a segment just beyond a short edge whose
+    line passes nearer than the edge's own: the main roof's far side behind a dormer's back
+    triangle, 0.2 m beyond the ridge)."""
     step = np.linalg.norm(np.roll(raw, -1, axis=0) - raw, axis=1)
     labels, lengths = [], []
     for k in range(len(owner)):
@@ -162,14 +169,23 @@ def _runs(owner: np.ndarray, raw: np.ndarray, shortest: float) -> list[int] | No
         k = int(np.argmin(lengths))
         if lengths[k] >= shortest:
             break
-        del labels[k], lengths[k]
-        before, after = (k - 1) % len(labels), k % len(labels)
-        if before != after and labels[before] == labels[after]:   # the runs now meeting are one
-            lengths[before] += lengths[after]
-            del labels[after], lengths[after]
-    if len(set(labels)) != len(labels):
-        return None   # a neighbour bounding two stretches apart: the lines would not close a ring
+        _drop_run(labels, lengths, k)
+    while len(set(labels)) != len(labels):
+        between = [k for k in range(len(labels)) if len(labels) > 2 and lengths[k] < 2 * shortest
+                   and labels[k - 1] == labels[(k + 1) % len(labels)]]
+        if not between:
+            return None   # a neighbour bounding two stretches apart: the lines would not close a ring
+        _drop_run(labels, lengths, min(between, key=lengths.__getitem__))
     return labels
+
+
+def _drop_run(labels: list[int], lengths: list[float], k: int) -> None:
+    """Run ``k`` removed from the ring's runs (in place), the runs then meeting joined if one."""
+    del labels[k], lengths[k]
+    before, after = (k - 1) % len(labels), k % len(labels)
+    if before != after and labels[before] == labels[after]:
+        lengths[before] += lengths[after]
+        del labels[after], lengths[after]
 
 
 def _crossings(lines: list[tuple[np.ndarray, float]]) -> np.ndarray | None:

@@ -14,7 +14,8 @@ The relations come from the building itself:
 * wall frames: the azimuths of the walls, modulo a right angle, averaged by their information over
   those that agree; walls take a frame's exact normal, sloped faces its azimuth;
 * roof pitches: the slopes of the sloped faces (a gable's sides mirrored about the vertical share
-  one), averaged alike; a sloped face along a frame takes one exactly.
+  one), averaged alike, two groups of faces only while pooling is the better bet (_risk_limit);
+  a sloped face along a frame takes one exactly.
 
 A segment takes the most constraining relation that its own normal passes: a chi-square test of the
 normal's departure under its covariance (CONFIDENCE), and an absolute cap (CAP_DEGREES) for what
@@ -38,7 +39,8 @@ from snapwright.recon.planes import median_deviation
 CONFIDENCE = 0.9973   # the chi-square test's level: three standard deviations of a normal variable
 CAP_DEGREES = 8.0     # no relation turns a normal further, however uncertain it is (a chimney top of a
                       # hundred points fit 5.7 degrees off level on the dormer house, two of its deviations)
-SEED_DEGREES = 0.2    # a wall sets a frame when it fixes its azimuth to this standard deviation
+SEED_DEGREES = 0.2    # a wall sets a frame when it fixes its azimuth to this standard deviation (and
+                      # a pitch's move under this is too small to keep a part's own pitch: _clusters)
 UP = np.array([0.0, 0.0, 1.0])
 FRAME_TILT = 1e-7     # radians a levelled face keeps off the vertical, so its 2D frame stays its fit's
 
@@ -192,13 +194,13 @@ def _pitches(faces: list[_Face], cap: float, limit: float) -> dict[int, float]:
             fall = UP - (UP @ normal) * normal
             sloped.append((face.angle_information(fall / np.linalg.norm(fall)), slope))
             index.append(k)
-    means, cluster = _clusters(sloped, None, cap, limit)
+    means, cluster = _clusters(sloped, None, cap, limit, least_risk=True)
     shared = np.bincount(cluster, minlength=len(means)) > 1   # a face alone shares its slope with none
     return {k: float(means[c]) for k, c in zip(index, cluster) if shared[c]}
 
 
 def _clusters(weighted: list[tuple[float, float]], period: float | None, cap: float,
-              limit: float) -> tuple[np.ndarray, np.ndarray]:
+              limit: float, least_risk: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """(information-weighted mean angle per cluster, cluster per item) of (information, angle) items.
 
     Agglomerative: the two clusters whose means agree best merge, as long as their difference,
@@ -206,26 +208,59 @@ def _clusters(weighted: list[tuple[float, float]], period: float | None, cap: fl
     ``cap``. Two poorly known faces that agree (a dormer's two roof sides) pool their information
     first, and then tell a slightly different pitch of the main roof apart better than either would.
     Angles are taken modulo ``period`` where one is given.
+
+    With ``least_risk`` two clusters merge only where pooling is expected to bring both means
+    nearer the truth (_risk_limit), a stricter bound than the test's, when both hold two or more
+    faces and the test would let the less informed move by more than SEED_DEGREES: faces that agree
+    with each other and depart together are a roof part of their own (the dormer's sides, 2.5 of
+    their pair's deviations steeper than the main roof on the dormer house, seed 0, pooled into it
+    by the test). A lone face departing is more often its own fit's bias, and clusters known to a
+    few hundredths of a degree lose nothing by an exact shared pitch: under the stricter bound a
+    hip's triangles (hip, seed 1) and an L's wing (l-shaped, seed 1), 0.05 and 0.08 degrees off the
+    main roof, went their own way and the snapped models' largest distance to the truth grew from
+    0.00019 to 0.00024 D and from 0.00013 to 0.00019 D.
     """
     weights = np.array([max(w, 1e-300) for w, _ in weighted])
     means = np.array([a for _, a in weighted])
     cluster = np.arange(len(weighted))
+    faces = np.ones(len(weighted), dtype=int)   # per cluster
     while len(means) > 1:
         gap = means[None, :] - means[:, None]
         if period is not None:
             gap = (gap + period / 2) % period - period / 2
         chi2 = gap ** 2 / (1 / weights[:, None] + 1 / weights[None, :])
-        chi2[(np.abs(gap) > cap) | np.eye(len(means), dtype=bool)] = np.inf
+        bound = limit
+        if least_risk:
+            # parts of their own, the less informed known so poorly that the test would move it
+            # by more than SEED_DEGREES
+            loose = np.sqrt(limit / np.minimum(weights[:, None], weights[None, :])) > np.radians(SEED_DEGREES)
+            parts = (np.minimum(faces[:, None], faces[None, :]) >= 2) & loose
+            bound = np.where(parts, _risk_limit(weights[:, None], weights[None, :], limit), limit)
+        chi2[(np.abs(gap) > cap) | np.eye(len(means), dtype=bool) | (chi2 > bound)] = np.inf
         i, j = np.unravel_index(np.argmin(chi2), chi2.shape)
-        if chi2[i, j] > limit:
+        if not np.isfinite(chi2[i, j]):
             break
         total = weights[i] + weights[j]
         means[i] += gap[i, j] * weights[j] / total   # j's mean unwrapped next to i's
         weights[i] = total
-        means, weights = np.delete(means, j), np.delete(weights, j)
+        faces[i] += faces[j]
+        means, weights, faces = np.delete(means, j), np.delete(weights, j), np.delete(faces, j)
         cluster[cluster == j] = i
         cluster[cluster > j] -= 1
     return means, cluster
+
+
+def _risk_limit(first: np.ndarray, second: np.ndarray, limit: float) -> np.ndarray:
+    """The chi-square below which pooling two means of information ``first`` and ``second`` is
+    expected to bring each nearer the truth (no further than the test's ``limit``).
+
+    Pooled, the less informed mean (information a, the other b, W = a + b) moves by the gap g times
+    b / W; g^2 less its variance 1/a + 1/b is an unbiased estimate of the true difference squared,
+    so the pooled mean's expected squared error is (b / W)^2 (g^2 - 1/a - 1/b), against 1/a kept
+    apart. Pooling is the better bet while chi2 = g^2 a b / W <= 1 + W / b, which lies between 2
+    (a pair beside a roof it cannot move: Mallows' Cp, or AIC, for one parameter) and 3 (equals).
+    """
+    return np.minimum(1 + (first + second) / np.maximum(first, second), limit)
 
 
 def _candidates(face: _Face, frames: list[float], pitch: float | None):
