@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
+from snapwright.errors import SnapwrightError
 from snapwright.geometry import connected_labels, newell_normal
 from snapwright.io.mesh import PolygonMesh
 from snapwright.io.pointcloud import PointCloud
@@ -118,23 +119,42 @@ def seen_corners(region: Region, points: np.ndarray, corners: np.ndarray, radius
     return near.sum(axis=1) >= np.maximum(share * expected, 1)
 
 
+def point_regions(truth: PolygonMesh, scan: PointCloud) -> tuple[list[Region], np.ndarray, np.ndarray]:
+    """The truth regions, the region of every truth face and of every point of a synthetic scan
+    (-1 for outliers)."""
+    if "face" not in scan.attributes:
+        raise SnapwrightError("needs the 'face' attribute of a synthetic scan (the truth face of every point)",
+                              "scan")
+    regions, region_of = truth_regions(truth)
+    face = scan.attributes["face"]
+    return regions, region_of, np.where(face >= 0, region_of[np.clip(face, 0, None)], -1)
+
+
+def fitted_offsets(regions: list[Region], point_region: np.ndarray, points: np.ndarray,
+                   min_points: int = 50) -> np.ndarray:
+    """(R,) signed offset error of each region's plane fitted by least squares with its true normal
+    to its own ``points`` (the efficient estimate under Gaussian noise); NaN with fewer than
+    ``min_points``."""
+    errors = np.full(len(regions), np.nan)
+    for index, region in enumerate(regions):
+        own = points[point_region == index]
+        if len(own) >= min_points:
+            errors[index] = float(region.plane.distance(own).mean())
+    return errors
+
+
 def offset_floor(truth: PolygonMesh, scan: PointCloud, min_points: int = 50) -> tuple[float, int]:
     """The statistical floor of a per-face fit: the largest offset error, relative to the diagonal,
     of planes given the true normals and fitted by least squares to each truth region's own scan
-    points (the efficient estimate under Gaussian noise), over the regions holding at least
-    ``min_points``; also that region's point count. A model whose faces are fitted face by face
-    cannot be expected to beat it: its max distance to the truth is at least about this large."""
-    regions, region_of = truth_regions(truth)
-    face = scan.attributes["face"]
-    point_region = np.where(face >= 0, region_of[np.clip(face, 0, None)], -1)
-    worst, worst_points = 0.0, 0
-    for index, region in enumerate(regions):
-        own = scan.points[point_region == index]
-        if len(own) >= min_points:
-            error = abs(float(region.plane.distance(own).mean()))
-            if error > worst:
-                worst, worst_points = error, len(own)
-    return worst / truth.diagonal, worst_points
+    points (:func:`fitted_offsets`), over the regions holding at least ``min_points``; also that
+    region's point count. A model whose faces are fitted face by face cannot be expected to beat
+    it: its max distance to the truth is at least about this large."""
+    regions, _, point_region = point_regions(truth, scan)
+    errors = np.abs(fitted_offsets(regions, point_region, scan.points, min_points))
+    if np.all(np.isnan(errors)):
+        return 0.0, 0
+    worst = int(np.nanargmax(errors))
+    return float(errors[worst]) / truth.diagonal, int(np.sum(point_region == worst))
 
 
 def _own_points(polygon: PlanarPolygon, segments: np.ndarray, scan: PointCloud) -> np.ndarray:
@@ -166,9 +186,7 @@ def compare_faces(polygons: list[PlanarPolygon], segments: np.ndarray, scan: Poi
     tolerance: a disc of 0.01 D holds only two or three points at a corner at the default density,
     too few to tell a hole from chance.
     """
-    regions, region_of = truth_regions(truth)
-    face = scan.attributes["face"]
-    point_region = np.where(face >= 0, region_of[np.clip(face, 0, None)], -1)
+    regions, _, point_region = point_regions(truth, scan)
     counts = np.bincount(point_region[point_region >= 0], minlength=len(regions))
     diagonal = truth.diagonal
     assigned: dict[int, list[PlanarPolygon]] = {}

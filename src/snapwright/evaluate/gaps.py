@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from snapwright.evaluate.faces import truth_regions
+from snapwright.evaluate.faces import point_regions
 from snapwright.geometry import edge_use_counts
 from snapwright.io.mesh import PolygonMesh
 from snapwright.io.pointcloud import PointCloud
@@ -51,13 +51,12 @@ class CreaseGaps:
 def crease_gaps(truth: PolygonMesh, scan: PointCloud, step: float) -> CreaseGaps:
     """The gaps along every crease of ``truth``, sampled every ``step``, against ``scan``'s points
     (its ``face`` attribute names each point's truth face; outliers, -1, are no face's)."""
-    _, region_of = truth_regions(truth)
+    _, region_of, point_region = point_regions(truth, scan)
     ground = {int(region_of[f]) for f, group in enumerate(truth.groups) if group == "ground"}
     faces_at: dict[tuple[int, int], list[int]] = {}
     for index, face in enumerate(truth.faces):
         for a, b in zip(face.tolist(), np.roll(face, -1).tolist()):
             faces_at.setdefault((min(a, b), max(a, b)), []).append(index)
-    point_region = np.where(scan.attributes["face"] >= 0, region_of[np.maximum(scan.attributes["face"], 0)], -1)
     trees = {int(r): cKDTree(scan.points[point_region == r]) for r in np.unique(point_region[point_region >= 0])}
     samples, gaps = [], []
     for (a, b), faces in faces_at.items():

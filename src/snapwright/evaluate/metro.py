@@ -35,16 +35,17 @@ class DistanceStats:
         return DistanceStats(float(d.min()), float(d.mean()), float(np.sqrt(np.mean(d * d))), float(d.max()))
 
 
-def _trimesh(mesh: PolygonMesh, name: str) -> trimesh.Trimesh:
-    triangles, _ = triangulate_mesh(mesh)
+def _trimesh(mesh: PolygonMesh, name: str) -> tuple[trimesh.Trimesh, np.ndarray]:
+    """The mesh as triangles and the face each triangle comes from."""
+    triangles, source = triangulate_mesh(mesh)
     if len(triangles) == 0:
         raise SnapwrightError("the model has no face with a non-zero area", name)
-    return trimesh.Trimesh(mesh.vertices, triangles, process=False)
+    return trimesh.Trimesh(mesh.vertices, triangles, process=False), source
 
 
 def sample_surface(mesh: PolygonMesh, count: int, seed: int = 0) -> np.ndarray:
     """(count, 3) points uniformly distributed over the area of the mesh's faces."""
-    surface = _trimesh(mesh, "model")
+    surface, _ = _trimesh(mesh, "model")
     rng = np.random.default_rng(seed)
     areas = surface.area_faces
     chosen = rng.choice(len(areas), size=count, p=areas / areas.sum())
@@ -55,14 +56,38 @@ def sample_surface(mesh: PolygonMesh, count: int, seed: int = 0) -> np.ndarray:
     return a + r1[:, None] * (b - a) + r2[:, None] * (c - a)
 
 
+def nearest_faces(points: np.ndarray, mesh: PolygonMesh, chunk: int = 50_000) -> tuple[np.ndarray, np.ndarray]:
+    """(N,) exact Euclidean distance of each point to the nearest face of ``mesh``; (N,) that face."""
+    surface, source = _trimesh(mesh, "model")
+    distance, face = np.empty(len(points)), np.empty(len(points), dtype=np.int64)
+    for start in range(0, len(points), chunk):
+        part = slice(start, start + chunk)
+        _, distance[part], triangle = trimesh.proximity.closest_point(surface, points[part])
+        face[part] = source[triangle]
+    return distance, face
+
+
 def point_to_mesh_distances(points: np.ndarray, mesh: PolygonMesh, chunk: int = 50_000) -> np.ndarray:
     """(N,) exact Euclidean distance of each point to the nearest face of ``mesh``."""
-    surface = _trimesh(mesh, "model")
-    out = np.empty(len(points))
-    for start in range(0, len(points), chunk):
-        _, distance, _ = trimesh.proximity.closest_point(surface, points[start:start + chunk])
-        out[start:start + chunk] = distance
-    return out
+    return nearest_faces(points, mesh, chunk)[0]
+
+
+def mean_by_reference_face(model: PolygonMesh, reference: PolygonMesh, samples: int = DEFAULT_SAMPLES,
+                           seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """The model-to-reference mean (as in :func:`evaluate_against_reference`) split by the
+    reference face nearest each model sample: per reference face, the share of the model's area
+    and its part of the mean (relative to the diagonal; the parts add up to the mean)."""
+    diagonal = _diagonal(reference)
+    distance, face = nearest_faces(sample_surface(model, samples, seed), reference)
+    count = len(reference.faces)
+    return (np.bincount(face, minlength=count) / samples,
+            np.bincount(face, weights=distance, minlength=count) / (samples * diagonal))
+
+
+def _diagonal(reference: PolygonMesh) -> float:
+    if reference.diagonal <= 0:
+        raise SnapwrightError("the reference has a zero-size bounding box", "reference")
+    return reference.diagonal
 
 
 def _summary(model: PolygonMesh) -> dict:
@@ -74,9 +99,7 @@ def _summary(model: PolygonMesh) -> dict:
 def evaluate_against_reference(model: PolygonMesh, reference: PolygonMesh,
                                samples: int = DEFAULT_SAMPLES, seed: int = 0) -> dict:
     """Model-to-reference and reference-to-model distances relative to the reference diagonal."""
-    diagonal = reference.diagonal
-    if diagonal <= 0:
-        raise SnapwrightError("the reference has a zero-size bounding box", "reference")
+    diagonal = _diagonal(reference)
     forward = point_to_mesh_distances(sample_surface(model, samples, seed), reference)
     backward = point_to_mesh_distances(sample_surface(reference, samples, seed + 1), model)
     return {"model_to_reference": asdict(DistanceStats.of(forward, diagonal)),
