@@ -79,3 +79,39 @@ def test_where_planes_must_give_the_one_with_fewer_points_gives():
     # with a tenth of the points takes nearly all of the 4 mm
     assert moved[False][0] == pytest.approx(moved[False][1], rel=0.2)
     assert moved[True][0] < 0.2 * moved[True][1] and moved[True][0] + moved[True][1] >= 0.0039
+
+
+def roof_with_a_small_wall(seed: int = 0) -> tuple[list[PlanarPolygon], np.ndarray, np.ndarray, Plane]:
+    """A 4 x 4 m flat roof of 4000 points and a 1 x 0.3 m wall of 40 points (noise 5 cm) hanging
+    from its edge y = 0, the wall on the least-squares plane of its points (7 degrees off the
+    vertical for seed 0); also the points, their segments and the wall's true plane."""
+    rng = np.random.default_rng(seed)
+    wall = np.column_stack([rng.uniform(1.5, 2.5, 40), rng.normal(0, 0.05, 40), rng.uniform(1.7, 2.0, 40)])
+    roof = np.column_stack([rng.uniform(0, 4, 4000), rng.uniform(0, 4, 4000), 2 + rng.normal(0, 0.002, 4000)])
+    centre = wall.mean(axis=0)
+    normal = np.linalg.eigh(np.cov((wall - centre).T))[1][:, 0]
+    normal *= -np.sign(normal[1])   # facing -y, out of the building
+    planes = [Plane(np.array([0.0, 0.0, 1.0]), 2.0), Plane(normal, float(normal @ centre))]
+    corners = [np.array([(0, 0, 2), (4, 0, 2), (4, 4, 2), (0, 4, 2.0)]),
+               np.array([(1.5, 0, 1.7), (2.5, 0, 1.7), (2.5, 0, 2.0), (1.5, 0, 2.0)])]
+    polygons = []
+    for segment, (plane, ring) in enumerate(zip(planes, corners)):
+        flat = plane.to_2d(ring)
+        area = np.sum(flat[:, 0] * np.roll(flat[:, 1], -1) - np.roll(flat[:, 0], -1) * flat[:, 1])
+        polygons.append(PlanarPolygon(plane, flat if area > 0 else flat[::-1], [], segment))
+    return polygons, np.concatenate([roof, wall]), np.repeat([0, 1], [4000, 40]), Plane(np.array([0.0, -1, 0]), 0.0)
+
+
+def test_the_polish_squares_a_small_face_within_its_normal_s_uncertainty(monkeypatch):
+    from snapwright.snap import optimize
+    tilts = {}
+    for sigmas in (0.0, optimize.RIGHT_ANGLE_SIGMAS):
+        monkeypatch.setattr(optimize, "RIGHT_ANGLE_SIGMAS", sigmas)
+        polygons, points, segments, truth = roof_with_a_small_wall()
+        soup = Soup.from_polygons(polygons)
+        snap(soup, SnapSettings(r_max=0.3, length_unit=0.19), points=points, point_segments=segments)
+        tilts[sigmas] = np.degrees(np.arccos(abs(float(soup.normals()[1] @ truth.normal))))
+    start = np.degrees(np.arccos(abs(float(polygons[1].plane.normal @ truth.normal))))
+    # the fit is 7 degrees off square, 1.2 of its standard deviations (6 degrees): outside the
+    # polish's 5 degree window once the rounds squared it to 5.9, inside the window its tilt gives
+    assert start > 7 and tilts[0.0] > 5.5 and tilts[optimize.RIGHT_ANGLE_SIGMAS] < 5.0, (start, tilts)

@@ -18,6 +18,7 @@ from snapwright.geometry import closed_by_index, connected_labels, edge_use_coun
 from snapwright.io.mesh import PolygonMesh
 from snapwright.model import PlanarPolygon, Plane
 from snapwright.snap.close import STRAY_SHARE, ClosedModel, close_mesh
+from snapwright.snap.corners import missed_corners, with_corners
 from snapwright.snap.lod1 import lod1_block
 from snapwright.snap.merge import merge_coplanar
 from snapwright.snap.optimize import Weights
@@ -27,6 +28,7 @@ from snapwright.snap.snapping import SnapSettings, SnapState, snap
 from snapwright.snap.soup import Soup
 
 MERGE_PASSES = 3   # merging can bring further coplanar neighbours into contact; a few passes settle it
+CORNER_PASSES = 3  # a corner given back can show the next one (the other side of a dormer's gable)
 
 __all__ = ["SnapResult", "SnapSettings", "Weights", "snap_polygons", "snap", "Soup"]
 
@@ -49,6 +51,14 @@ def snap_polygons(polygons: list[PlanarPolygon], settings: SnapSettings, *, open
     soup = Soup.from_polygons(polygons)
     evidence = {"points": points, "point_segments": point_segments}
     state = snap(soup, settings, **evidence)
+    given_back = 0
+    for _ in range(CORNER_PASSES):
+        polygons, inserted = with_corners(polygons, missed_corners(soup, state.matches, settings.r_max))
+        if not inserted:
+            break
+        # edges phase 1 ran straight past a corner: snapped again from phase 1's planes with them
+        given_back += inserted
+        soup, state = _snap_again(polygons, settings, state, evidence)
     tolerance = coplanar_tolerance or settings.r_max / 4
     soup, state, merged = _merge_coplanar(soup, state, settings, evidence, tolerance)
     unmatched = unmatched_holes(soup, state.matches)
@@ -94,7 +104,7 @@ def snap_polygons(polygons: list[PlanarPolygon], settings: SnapSettings, *, open
     report = dict(state.report)
     report["seconds"]["closing"] = time.perf_counter() - closing
     report["seconds"]["total"] = time.perf_counter() - clock
-    report.update({"merged_coplanar": merged, "ground_added": closed.ground_added,
+    report.update({"corners_given_back": given_back, "merged_coplanar": merged, "ground_added": closed.ground_added,
                    "walls_extruded": closed.walls_added, "stray_dropped": int(len(stray)),
                    "holes_filled": len(unmatched), "caps_added": closed.caps_added,
                    "seated_on_faces": closed.seated, "corners_filled": closed.corners_filled,

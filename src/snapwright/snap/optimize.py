@@ -28,12 +28,17 @@ import scipy.sparse as sp
 from scipy.sparse.linalg import spsolve
 from threadpoolctl import ThreadpoolController
 
+from snapwright.geometry import plane_frame
 from snapwright.snap.search import Matches
 from snapwright.snap.soup import Soup, cross
 
 
 # Up to this many unknowns the normal equations are solved as dense matrices.
 DENSE_UNKNOWNS = 600
+# Given a PointReference, E_perp1 also squares a wall with a well-determined neighbour where their
+# angle lies within this many standard deviations of their normals' tilts off a right angle (never
+# wider than the thesis' window).
+RIGHT_ANGLE_SIGMAS = 3.0
 
 
 @dataclass(frozen=True)
@@ -159,6 +164,9 @@ class PointReference:
     polygons: np.ndarray   # (Q,) the polygons held this way (the others by their vertices)
     centres: np.ndarray    # (Q, 3) their points' mean, about which the moments are taken
     factors: np.ndarray    # (Q, 4, 4) F, each point weighing (held vertices) / (their points)
+    tilts: np.ndarray      # (Q,) radians: the standard deviation of the points' plane's normal
+                           # towards its least certain in-plane direction (sigma / sqrt(least
+                           # in-plane scatter), sigma the points' robust spread off the plane)
 
     @classmethod
     def of(cls, soup: Soup, points: np.ndarray, point_segments: np.ndarray) -> "PointReference | None":
@@ -169,7 +177,7 @@ class PointReference:
                       if soup.segments[i] >= 0 and np.isfinite(soup.reference[i, 0])]
         order = np.argsort(point_segments, kind="stable")
         bounds = np.searchsorted(point_segments[order], [soup.segments[candidates], soup.segments[candidates] + 1])
-        polygons, centres, moments = [], [], []
+        polygons, centres, moments, tilts = [], [], [], []
         for i, start, end in zip(candidates, *bounds):
             if end - start < 3:
                 continue
@@ -181,6 +189,7 @@ class PointReference:
             polygons.append(i)
             centres.append(centre)
             moments.append(moment)
+            tilts.append(_tilt(local, soup.reference[i, :3]))
         if not polygons:
             return None
         polygons = np.array(polygons)
@@ -188,7 +197,18 @@ class PointReference:
         scale = np.isin(soup.polygon, polygons).sum() / moments[:, 3, 3].sum()
         values, vectors = np.linalg.eigh(moments * scale)
         factors = np.sqrt(np.maximum(values, 0))[..., None] * np.swapaxes(vectors, 1, 2)
-        return cls(polygons, np.array(centres), factors)
+        return cls(polygons, np.array(centres), factors, np.array(tilts))
+
+
+def _tilt(local: np.ndarray, normal: np.ndarray) -> float:
+    """The standard deviation (radians) of the normal of a plane fitted to points ``local`` (about
+    their mean) towards its least certain in-plane direction: sigma^2 S^-1 for in-plane scatter S,
+    sigma the robust spread (1.4826 x median absolute deviation) of their heights along ``normal``."""
+    height = local @ normal
+    sigma = 1.4826 * float(np.median(np.abs(height - np.median(height))))
+    frame = np.column_stack(plane_frame(normal))
+    least = float(np.linalg.eigvalsh(frame.T @ (local.T @ local) @ frame)[0])
+    return sigma / np.sqrt(least) if least > 0 else np.pi / 2
 
 
 def gauss_newton_step(soup: Soup, matches: Matches, weights: Weights, length_unit: float,
@@ -268,7 +288,8 @@ def gauss_newton_step(soup: Soup, matches: Matches, weights: Weights, length_uni
         pairs = pairs[~(frozen[pairs[:, 0]] & frozen[pairs[:, 1]])]
     if len(pairs):
         cosine = np.einsum("ij,ij->i", normals[pairs[:, 0]], normals[pairs[:, 1]])
-        pairs, cosine = pairs[np.abs(cosine) < window], cosine[np.abs(cosine) < window]
+        within = np.abs(cosine) < _pair_windows(weights, pairs, normals, point_reference)
+        pairs, cosine = pairs[within], cosine[within]
         if len(pairs):
             i, j = pairs[:, 0], pairs[:, 1]
             rows = system.new_rows((s_perp * cosine)[:, None])
@@ -302,6 +323,29 @@ def gauss_newton_step(soup: Soup, matches: Matches, weights: Weights, length_uni
         free[system.vertex_column0 + 2 * vertices + 1] = True
     delta = system.solve(free)
     return apply_motion(soup, delta, positions)
+
+
+def _pair_windows(weights: Weights, pairs: np.ndarray, normals: np.ndarray,
+                  reference: PointReference | None) -> np.ndarray:
+    """(K,) the sine of each pair's window for E_perp1: the weights' window, widened (up to the
+    thesis' 20 degrees) to RIGHT_ANGLE_SIGMAS standard deviations of the two normals' tilts where
+    ``reference`` knows them, one of the two fixes its normal within the weights' window and the
+    other may be a wall (vertical within as many of its standard deviations): a 50-point gable's
+    fit is degrees off the right angle with its dormer's roofs. A sloped face's angle with its
+    neighbours is its pitch, and two uncertain faces are no relation for each other: squaring
+    either moved a sparse airborne model off its points (city3d building_9: 0.0054 to 0.0059 D)."""
+    degrees = np.full(len(pairs), weights.right_angle_window_degrees)
+    if reference is not None:
+        tilt = np.zeros(len(normals))
+        tilt[reference.polygons] = reference.tilts
+        first, second = tilt[pairs[:, 0]], tilt[pairs[:, 1]]
+        spread = np.degrees(RIGHT_ANGLE_SIGMAS * np.hypot(first, second))
+        anchored = np.degrees(RIGHT_ANGLE_SIGMAS * np.minimum(first, second)) <= weights.right_angle_window_degrees
+        uncertain = np.where(first >= second, pairs[:, 0], pairs[:, 1])
+        wall = np.abs(normals[uncertain, 2]) <= np.sin(np.minimum(RIGHT_ANGLE_SIGMAS * tilt[uncertain], np.pi / 2))
+        widened = anchored & wall
+        degrees[widened] = np.maximum(degrees, np.minimum(spread, Weights.right_angle_window_degrees))[widened]
+    return np.sin(np.radians(degrees))
 
 
 def _point_reference_rows(system: _System, soup: Soup, normals: np.ndarray, reference: PointReference,

@@ -23,7 +23,8 @@ from snapwright.snap.soup import Soup
 CLOSING_WEIGHT = 1e4
 # The polish squares only angles within this many degrees of 90: what the plane fits' errors
 # (milliradians) explain; a roof pitched 8 degrees is not a wall a fit turned by 8 degrees, and
-# squaring it turned the walls below it.
+# squaring it turned the walls below it. A wall whose few points fix its normal by degrees gets the
+# window its uncertainty explains beside a well-determined neighbour (snap.optimize._pair_windows).
 POLISH_RIGHT_ANGLE_DEGREES = 5.0
 RESNAP_STEPS = 3
 
