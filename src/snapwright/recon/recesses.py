@@ -57,6 +57,7 @@ from snapwright.geometry import closed_by_index, convex_pieces, drop_cyclic_repe
 from snapwright.io.mesh import PolygonMesh
 from snapwright.model import Plane
 from snapwright.recon.planes import CELL_POINTS, CELL_Z, fit_plane
+from snapwright.recon.recess_split import ResidualMap, split_openings
 from snapwright.recon.region_null import grown_region_bound
 from snapwright.snap.close import boundary_loops
 from snapwright.snap.soup import Soup
@@ -221,7 +222,9 @@ def find_recesses(plane: Plane, points: np.ndarray, sigma: float, reveals: tuple
             return _fitted(box, flat, offset, -sign * abs(offset[inside].mean()), cell, sigma,
                            sides if sign < 0 else None)
 
-        found += _united(fitted, [box * cell + low for box in _merged(boxes)])
+        residual_map = ResidualMap(flat, offset, low, cell, total, count, sigma)
+        found += _united(fitted, [residual_map.metres(part) for box in _merged(boxes)
+                                  for part in split_openings(box, residual_map, sign, fitted)])
     return found
 
 
