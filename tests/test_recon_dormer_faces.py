@@ -5,13 +5,15 @@ roof sides with their own pitch (0.5 degrees steeper than the main roof's on see
 Straightening put the wall's apex 0.2 m down one roof edge (seed 0) and cut a corner into two
 (seed 2) while its ring stayed within tolerance of the neighbours' lines: the corners now count as
 well (recon.neighbour_corners). A roof side's back edge had the main roof's far side within reach
-just beyond the ridge, splitting the back triangle's run in two: that run is dropped.
+just beyond the ridge, splitting the back triangle's run in two: that run is dropped. A corner
+the lines add within tolerance of the ring is left to the snap (snap.corners).
 """
 
 from __future__ import annotations
 
 import pytest
 
+from snapwright.evaluate import evaluate_against_reference
 from snapwright.evaluate.faces import compare_faces, truth_regions
 from snapwright.recon import reconstruct
 from snapwright.synth import ScanSettings, make_building, simulate_scan
@@ -48,3 +50,15 @@ def test_the_dormers_roof_sides_keep_their_own_pitch_and_corners():
         # before: 0.495 degrees, the main roof's pitch
         assert side.normal_degrees <= 0.2
         assert side.corner_error <= 0.01
+
+
+def test_a_corner_the_neighbours_lines_add_is_left_to_the_snap():
+    """Seed 4: the neighbours' lines give a dormer roof the corner at its back triangle that
+    straightening cut, within tolerance of its ring. Put back in phase 1 it left a sliver on the
+    main roof (19 polygons, max 0.0134 D); left to snap.corners the model has the truth's 18."""
+    truth = make_building("dormer", 4, details=False)
+    scan = simulate_scan(truth, ScanSettings(noise=0.005, scanners="all", seed=4))
+    result = reconstruct(scan)
+    assert result.snapping["watertight"] and result.snapping["corners_given_back"] >= 1
+    assert len(set(result.mesh.objects)) == len(truth_regions(truth)[0])
+    assert evaluate_against_reference(result.mesh, truth, samples=20_000)["model_to_reference"]["max"] < 0.002

@@ -89,11 +89,15 @@ class NeighbourLines:
             return ring
         # where straightening agrees with the lines within its tolerance its ring stays (the snap
         # moves it onto them): only a lost corner or edge is put back, or a corner slid along its
-        # edges (the two rings then lie close while their corners do not: a dormer's front wall
-        # whose apex straightening put 0.2 m down one roof edge)
+        # edges or cut in two (the two rings then lie close while their corners do not: a dormer's
+        # front wall whose apex straightening put 0.2 m down one roof edge). A corner the lines add
+        # within tolerance of the ring is left to the snap, which gives it back from the snapped
+        # planes (snap.corners): put back here, a dormer roof's corner at its back triangle left
+        # a sliver on the main roof (dormer house, seed 4)
         tolerance = straightened_at * EDGE_TOLERANCE
         if shapely.hausdorff_distance(shapely.LinearRing(corners), shapely.LinearRing(ring)) <= tolerance and \
-                shapely.hausdorff_distance(shapely.MultiPoint(corners), shapely.MultiPoint(ring)) <= tolerance:
+                (len(corners) > len(ring) or
+                 shapely.hausdorff_distance(shapely.MultiPoint(corners), shapely.MultiPoint(ring)) <= tolerance):
             return ring
         return corners if np.sign(signed_area(corners)) == np.sign(signed_area(ring)) else corners[::-1]
 
