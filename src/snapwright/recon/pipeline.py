@@ -28,6 +28,7 @@ from snapwright.recon.boundary import alpha_components
 from snapwright.recon.edges import refine_edges
 from snapwright.recon.neighbour_corners import NeighbourLines
 from snapwright.recon.normals import estimate_normals
+from snapwright.recon.panes import recessed_panes
 from snapwright.recon.planes import claimed_noise
 from snapwright.recon.regularize import regularize_planes
 from snapwright.recon.ransac import RansacSettings, segment_planes
@@ -120,7 +121,7 @@ class Reconstruction:
     """The model (``mesh``, snapped and closed unless snapping was off) and how it was made."""
 
     polygons: list[PlanarPolygon]             # the model's polygons (the soup when not snapped)
-    soup: list[PlanarPolygon]                 # phase 1's coarse polygons
+    soup: list[PlanarPolygon]                 # phase 1's coarse polygons (recessed panes' too: recon.panes)
     mesh: PolygonMesh                         # what is written: welded and closed when snapped
     segments: np.ndarray                      # (N,) segment per point, -1 unclaimed
     planes: list[Plane]                       # one per segment
@@ -213,37 +214,60 @@ def _reconstruct(cloud: PointCloud, debug_dir, progress, **params) -> Reconstruc
         planes = regularize_planes(planes, members, points).planes
         lap("regularization")
 
+    # the noise of the claimed points and how far behind its wall an opening's pane may lie
+    noise = _noise(points, labels, planes)
+    band = resolved["epsilon"] + 3 * noise
+    # panes within their walls' bands (recon.panes) become segments of their own once the walls'
+    # planes are regularized (a pane is parallel to its wall)
+    panes = recessed_panes(planes, members, labels, points, normals, noise, band, int(resolved["min_points"]),
+                           spacing) if settings.openings else []
+    segments = labels.copy()
+    for k, pane in enumerate(panes):
+        segments[pane.members] = len(planes) + k
+    every = planes + [pane.plane for pane in panes]
+    own = [index[segments[index] == k] for k, index in enumerate(members)] + [pane.members for pane in panes]
+    lap("panes")
+
     straighten = StraightenSettings(resolved["d_max"], settings.sigma_degrees, settings.lam, settings.mu)
-    polygons: list[PlanarPolygon] = []
+    soup: list[PlanarPolygon] = []        # phase 1's: every segment outlined from its own points
+    polygons: list[PlanarPolygon] = []    # what the snap gets
     boundary_seconds = 0.0
     pictures = _debug_folder(debug_dir)
     drawings = []
     if pictures:
         from snapwright.recon import debug   # matplotlib only when pictures are asked for
     polygonize = PolygonizeSettings(straighten, int(resolved["min_points"]), settings.alpha_factor, spacing)
-    # edges along other segments from their planes (recon.neighbour_corners)
-    lines = NeighbourLines(labels, planes, tree, resolved["cluster_epsilon"], resolved["d_max"])
-    for segment, (plane, index) in enumerate(zip(planes, members)):
-        report("polygons", 0.4 + 0.2 * segment / max(len(planes), 1))
+    # edges along other segments from their planes (recon.neighbour_corners), as the editor finds
+    # them when it outlines a segment again
+    lines = NeighbourLines(segments, every, tree, resolved["cluster_epsilon"], resolved["d_max"])
+    for segment, (plane, index) in enumerate(zip(every, own)):
+        report("polygons", 0.4 + 0.2 * segment / max(len(every), 1))
         made, flat, components, seconds_spent = segment_polygons(plane, points[index], segment, polygonize, lines)
         boundary_seconds += seconds_spent
-        polygons += made
+        soup += made
         if pictures:
             drawings.append((segment, flat, [shape for shape, _ in components],
                              [ring for p in made for ring in (p.exterior, *p.holes)]))
+        if segment < len(planes):
+            if len(index) < len(members[segment]):
+                # the snap sees a wall whole: its panes, within the noise, are the openings stage's to
+                # model in the closed model (recon.recesses)
+                made, _, _, seconds_spent = segment_polygons(plane, points[members[segment]], segment, polygonize,
+                                                             lines)
+                boundary_seconds += seconds_spent
+            polygons += made
     seconds["boundaries"] = boundary_seconds
     lap("straightening")
     seconds["straightening"] -= boundary_seconds
     if pictures:
         for segment, flat, boundaries, rings in drawings:
             debug.draw_polygons(segment, flat, boundaries, rings, pictures / "polygons" / f"segment_{segment:03d}.png")
-        debug.draw_segments(cloud, labels, pictures / "segments.png")
+        debug.draw_segments(cloud, segments, pictures / "segments.png")
         lap("debug pictures")
-    model, mesh, snapping = polygons, soup_to_mesh(polygons), None
+    model, mesh, snapping = soup, soup_to_mesh(soup), None
     if settings.snap and polygons:
         report("snapping", 0.6)
         resolved["r_max"] = settings.r_max or max(0.04 * diagonal, 5 * spacing)
-        noise = _noise(points, labels, planes)
 
         def snapped_soup(soup: list[PlanarPolygon]):
             return snap_polygons(
@@ -261,7 +285,6 @@ def _reconstruct(cloud: PointCloud, debug_dir, progress, **params) -> Reconstruc
         # for a segment (recon.protrusions)
         small = {k for k, index in enumerate(members) if len(index) < int(resolved["min_points"])}
         on_plates = _on_plates(plates, small, members, labels, points, tree, resolved["cluster_epsilon"])
-        band = resolved["epsilon"] + 3 * noise   # how far behind its wall recon.recesses finds a pane
         # a recessed window's reveals, seen through its wall, are the openings stage's to model
         reveals = faces_in_openings(small, planes, members, points, normals, noise, band,
                                     resolved["cluster_epsilon"], normal_threshold=settings.normal_threshold
@@ -310,7 +333,7 @@ def _reconstruct(cloud: PointCloud, debug_dir, progress, **params) -> Reconstruc
         debug.draw_model(mesh, pictures / "model.png")
         lap("debug pictures")
     seconds["total"] = sum(seconds.values())
-    return Reconstruction(model, polygons, mesh, labels, planes, seconds, resolved, snapping)
+    return Reconstruction(model, soup, mesh, segments, every, seconds, resolved, snapping)
 
 
 # The energy's distances are measured in this fraction of the diagonal, so that its balance with
