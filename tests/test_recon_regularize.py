@@ -11,7 +11,7 @@ from snapwright.evaluate import evaluate_against_reference
 from snapwright.model import Plane
 from snapwright.recon import reconstruct
 from snapwright.recon.planes import fit_plane
-from snapwright.recon.regularize import regularize_planes
+from snapwright.recon.regularize import normal_information, regularize_planes
 from snapwright.synth import ScanSettings, make_building, simulate_scan
 
 NOISE = 0.02
@@ -218,3 +218,36 @@ def test_a_lone_small_face_as_far_off_takes_the_roof_pitch():
     result = regularize_planes(planes[:7], members[:7], points)
     assert result.relations[6] == "frame pitch"
     assert abs(_slope(result.planes[6].normal) - _slope(result.planes[4].normal)) < 1e-9
+
+
+def _redrawn_normal_errors(rng, width, height, count, noise, draws):
+    """In-plane (e_u, e_v) errors of least-squares normals through ``draws`` redrawn isotropic
+    noises on a width x height patch of the plane z = 0 (u = x, v = y), and the last draw's points."""
+    clean = np.column_stack([rng.uniform(0, width, count), rng.uniform(0, height, count), np.zeros(count)])
+    errors = []
+    for _ in range(draws):
+        noisy = clean + rng.normal(0, noise, clean.shape)
+        normal, _ = fit_plane(noisy)
+        normal = normal if normal[2] > 0 else -normal
+        errors.append(normal[:2])
+    return np.array(errors), noisy
+
+
+def test_a_narrow_face_is_as_uncertain_of_its_normal_as_redrawn_noise_shows():
+    # a chimney side 0.9 x 1.5 m of 250 points under noise 0.09 m (the dormer house's, seed 6)
+    rng = np.random.default_rng(3)
+    noise = 0.09
+    errors, noisy = _redrawn_normal_errors(rng, 0.9, 1.5, 250, noise, 1500)
+    local = noisy[:, :2] - noisy[:, :2].mean(axis=0)
+    observed = np.diag(errors.T @ errors / len(errors))          # u is the narrow axis
+    predicted = np.diag(np.linalg.inv(normal_information(local, noise)))
+    assert np.all(np.abs(predicted / observed - 1) < 0.15)
+    naive = np.diag(np.linalg.inv(local.T @ local / noise ** 2))
+    assert observed[0] / naive[0] > 1.3    # sigma^2 S^-1 alone claims more certainty
+
+
+def test_a_wide_face_keeps_the_first_order_information():
+    rng = np.random.default_rng(4)
+    local = rng.uniform(-5, 5, (5000, 2))
+    information = normal_information(local, 0.02)
+    assert np.allclose(information, local.T @ local / 0.02 ** 2, rtol=2e-3)

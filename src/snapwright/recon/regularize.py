@@ -2,7 +2,8 @@
 own uncertainty, take that relation exactly (issues 3 and 4: the small faces of the dormer house).
 
 A least-squares plane through n points of noise sigma spread over an in-plane scatter matrix S has
-a normal whose covariance, in the plane's frame (u, v), is about sigma^2 S^-1. A large face fixes its
+a normal whose covariance, in the plane's frame (u, v), is about sigma^2 S^-1 (with the noise's own
+part taken out of S and its second-order term added: normal_information). A large face fixes its
 normal to hundredths of a degree, a chimney's side to a few degrees: no per-face fit does better, but
 the relations between faces do (in the spirit of Verdie, Lafarge and Alliez 2015 and of CGAL's
 shape regularization; thesis chapter 5's orthogonality terms E_perp pull the same way during
@@ -42,6 +43,7 @@ CAP_DEGREES = 8.0     # no relation turns a normal further, however uncertain it
 SEED_DEGREES = 0.2    # a wall sets a frame when it fixes its azimuth to this standard deviation (and
                       # a pitch's move under this is too small to keep a part's own pitch: _clusters)
 UP = np.array([0.0, 0.0, 1.0])
+CLEAN_SPREAD_FLOOR = 1e-3   # the least share of a face's scatter taken as its points' own, not noise
 FRAME_TILT = 1e-7     # radians a levelled face keeps off the vertical, so its 2D frame stays its fit's
 
 
@@ -58,7 +60,7 @@ class _Face:
 
     plane: Plane
     centre: np.ndarray       # the points' centroid projected onto the plane
-    information: np.ndarray  # (2, 2) in the frame (u, v): S / sigma^2
+    information: np.ndarray  # (2, 2) in the frame (u, v): about S / sigma^2 (normal_information)
 
     def tangent(self, direction: np.ndarray) -> np.ndarray:
         return np.array([direction @ self.plane.u, direction @ self.plane.v])
@@ -148,7 +150,29 @@ def _face(plane: Plane, points: np.ndarray) -> _Face:
     sigma = 1.4826 * median_deviation(plane.distance(points))
     # rounding floor: a noise-free face is certain, not infinitely so
     sigma = max(sigma, 1e-9 * float(np.ptp(points, axis=0).max()), 1e-300)
-    return _Face(plane, centre, local.T @ local / sigma ** 2)
+    return _Face(plane, centre, normal_information(local, sigma))
+
+
+def normal_information(local: np.ndarray, sigma: float) -> np.ndarray:
+    """(2, 2) information (inverse covariance) of a least-squares normal through the centred in-plane
+    coordinates ``local`` of points with isotropic noise ``sigma``.
+
+    The noise is in the points' in-plane coordinates too (errors in variables): it widens their
+    scatter by sigma^2 per point and axis, and it adds a second-order term to the normal's variance.
+    Along each principal axis of the noise-free scatter lam, the variance is sigma^2 / lam
+    (1 + n sigma^2 / lam). Both terms matter only where a face is a few noise widths across: a
+    chimney side 0.9 m wide under noise 0.09 m (dormer house, seed 6) fixes its azimuth to 2.3
+    degrees, not the 1.75 that sigma^2 S^-1 says, as 2000 redrawn noises confirm; it fit 6.1 degrees
+    off and failed the frame's test under the first-order covariance. Noise along the normal only
+    has no in-plane part: there the correction errs on the side of a little less certainty.
+    """
+    count = len(local)
+    spread, axes = np.linalg.eigh(local.T @ local)
+    noise = count * sigma ** 2
+    # a face no wider than its noise barely fixes its normal: the clean spread stays positive
+    clean = np.maximum(np.maximum(spread - noise, CLEAN_SPREAD_FLOOR * spread), 1e-300)
+    variance = sigma ** 2 / clean * (1 + noise / clean)
+    return (axes / variance) @ axes.T
 
 
 def _horizontal(direction: np.ndarray) -> np.ndarray:
