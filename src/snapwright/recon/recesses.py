@@ -22,12 +22,15 @@ parent's plane, with the child's outline cut out of the parent (5.6.5, Hierarchi
 3. Its outline is a rectangle along the wall's frame (u is horizontal on a wall, v runs up it: the
    axes of facade openings), its four edges placed by least squares on the points: a step of the
    region's depth blurred by the noise (which moves points along the wall as much as off it), and
-   the points of the reveal facing into the opening, which lie on the edge: both are terms of one
-   sum of squares, so edges are not quantized to cells and do not drift inwards where the reveals
-   hide the pane's rim from the scanner. The depth is the mean residual of the points inside. Edges that
-   line up (a storey's sills and heads, windows above one another, one width per window type) are
-   placed together where a likelihood ratio test accepts it and each edge's own points agree with
-   the line (:func:`align_edges`). Rectangles
+   the points of the reveal facing into the opening, which lie on the edge, and those of the two
+   reveals that cross it (a side's sill and head), which end there blurred by the noise (on a small
+   wall the step and the edge's own reveal leave it to a few points): all are terms of one sum of
+   squares (the last as minus twice sigma squared its log-likelihood), so edges are not quantized
+   to cells and do not drift inwards where the reveals hide the pane's rim from the scanner. The
+   depth is the mean residual of the points inside. Edges that line up (a storey's sills and
+   heads, windows above one another, one width per window type) are placed together where a
+   likelihood ratio test accepts it and each edge's own points agree with the line
+   (:func:`align_edges`). Rectangles
    that overlap once placed are one opening found twice, placed again from their joint box. A
    surface facing like a reveal that runs on in front of the wall (a balcony's slab under a door,
    its parapet beside it) is not one, but within the noise of one: behind the wall its noise
@@ -92,6 +95,12 @@ class Edge:
     front: float | None = None
     share: np.ndarray | None = None
     under: float | None = None
+    # the points of the two reveals that cross this edge's end (a side's sill and head) within the
+    # across coordinates ``window`` (low, high) taken: they run up to the edge and thin out across
+    # it as the noise blurs their end, so they place it too (None: not used, a surface runs on in
+    # front of one)
+    ends: np.ndarray | None = None
+    window: tuple[float, float] = (0.0, 0.0)
 
     def cost(self, trials: np.ndarray) -> np.ndarray:
         """Sum of squares with the edge at each of ``trials``: the offsets from the blurred step,
@@ -110,13 +119,28 @@ class Edge:
             if self.under is not None:
                 wall = wall + ndtr((self.under - self.across[None, :]) * self.inward / self.sigma)
             pane = pane / np.maximum(pane + wall, np.finfo(float).tiny)
-        step = ((self.offset[None, :] + self.depth * pane) ** 2).sum(axis=1)
+        step = ((self.offset[None, :] + self.depth * pane) ** 2).sum(axis=1) + self._ends_cost(trials)
         apart = self.reveal[None, :] - trials[:, None]
         if self.front is None:
             return step + (apart ** 2).sum(axis=1)
         likelihood = np.logaddexp(np.log(self.share) - apart ** 2 / (2 * self.sigma ** 2),
                                   np.log1p(-self.share) - (self.reveal - self.front) ** 2 / (2 * self.sigma ** 2))
         return step - 2 * self.sigma ** 2 * likelihood.sum(axis=1)
+
+    def _ends_cost(self, trials: np.ndarray) -> np.ndarray:
+        """Minus twice sigma squared the log-likelihood of :attr:`ends`: spread evenly up to the
+        edge, their end blurred by the noise (a density falling as the normal distribution's tail
+        across the edge), normalized over the :attr:`window` they were taken from (the integral of
+        the normal distribution function is x ndtr(x) + pdf(x))."""
+        if self.ends is None or not len(self.ends):
+            return np.zeros(len(trials))
+        inside = (self.ends[None, :] - trials[:, None]) * self.inward / self.sigma
+        low, high = ((np.asarray(self.window)[:, None] - trials[None, :]) * self.inward / self.sigma)
+        length = self.sigma * np.abs(low * ndtr(low) + norm.pdf(low) - high * ndtr(high) - norm.pdf(high))
+        tiny = np.finfo(float).tiny
+        density = np.log(np.maximum(ndtr(inside), tiny)).sum(axis=1)
+        likelihood = density - len(self.ends) * np.log(np.maximum(length, tiny))
+        return -2 * self.sigma ** 2 * likelihood
 
     def standard_error(self) -> float:
         """The position's standard error from the curvature of :meth:`cost` there: a sum of
@@ -342,9 +366,34 @@ def _edge(box: np.ndarray, flat: np.ndarray, offset: np.ndarray, depth: float, a
             underside = span & (facing[:, axis] * edge.inward <= -FACING) & front
             edge.under = _level(where[underside, axis], edge.front - edge.inward * reach, reach, sigma, CELL_POINTS)
         edge.reveal = where[between, axis]
+        # the window ends at the wall's outline (a door's sill near the wall's foot): no reveal
+        # points lie beyond it, and a window over it would take that for their blurred end
+        window = (max(lo, float(flat[:, axis].min())), min(hi, float(flat[:, axis].max())))
+        edge.ends, edge.window = _crossing_ends(box, sides, depth, axis, side, *window, reach, sigma), window
     if near.sum() >= CELL_POINTS:
         edge.position = best_trial(edge.cost, np.arange(position - reach, position + reach + sigma / 16, sigma / 8))
     return edge
+
+
+def _crossing_ends(box: np.ndarray, sides: tuple, depth: float, axis: int, side: int, lo: float, hi: float,
+                   reach: float, sigma: float) -> np.ndarray | None:
+    """The across coordinates (between ``lo`` and ``hi``: this edge's half) of the points of the two
+    reveals that run across ``axis`` up to this edge: facing into the opening along the other axis,
+    within ``reach`` of their own edge, between the wall and the pane. None where a surface facing
+    like one of them runs on in front of the wall (a balcony's slab under a door): its points
+    there run on past this edge."""
+    where, facing, height = sides
+    along = 1 - axis
+    between = (height > -depth - 3 * sigma) & (height < 3 * sigma)
+    front = (height >= 3 * sigma) & (height < 6 * sigma)
+    span = (where[:, axis] > lo) & (where[:, axis] < hi)
+    ends = []
+    for end, inward in ((0, 1.0), (1, -1.0)):
+        alike = span & (facing[:, along] * inward >= FACING) & (np.abs(where[:, along] - box[end, along]) < reach)
+        if np.sum(alike & front) > REVEAL_SPILL * np.sum(alike & between):
+            return None
+        ends.append(where[alike & between, axis])
+    return np.concatenate(ends)
 
 
 def _level(across: np.ndarray, position: float, reach: float, sigma: float, least: int = 1) -> float | None:
