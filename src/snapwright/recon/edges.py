@@ -5,7 +5,9 @@ a noise deviation outside the true edge.  Noise moves points but keeps their
 number: with interior density rho (points per unit width across the edge, per
 unit length along it), the count of points beyond a line at s0 inside the edge
 is rho (e - s0), whatever the noise, as long as s0 is a few deviations inside.
-So e = s0 + count / rho, measured on the raw points near each edge.
+So e = s0 + count / rho, measured on the raw points near each edge, over the pieces of the
+edge that an occlusion hole leaves alone (a hole reaching into one band more than the other there
+would move the edge).
 
 Before that, a corner standing out as a spike over far fewer points than the rest of the
 polygon goes: the alpha shape joins a thin scatter of another surface's points to a segment
@@ -20,6 +22,8 @@ import shapely
 
 SPIKE_DENSITY = 0.25   # a corner's triangle holding less than this share of the polygon's density is a spike,
 SPIKE_SHARE = 0.05     # when it covers at most this share of the polygon's area
+HOLE_SHARE = 0.25      # a piece of an edge whose bands hold under this share of the fullest piece's
+                       # points is in an occlusion hole (a piece holds some 10 or more points)
 
 
 def refine_edges(corners: np.ndarray, points: np.ndarray, band: float) -> np.ndarray:
@@ -41,15 +45,20 @@ def refine_edges(corners: np.ndarray, points: np.ndarray, band: float) -> np.nda
         outward = np.array([along[1], -along[0]])
         rel = points - a
         t, s = rel @ along, rel @ outward
-        middle = (t > 0.15 * length) & (t < 0.85 * length)
-        inner = middle & (s > -band) & (s <= -band / 2)
-        near = middle & (s > -band / 2) & (s < band)
-        span = 0.7 * length
-        if inner.sum() < 10:
+        # the middle of the edge in pieces about a band long; a piece whose bands hold far fewer
+        # points than the fullest is where an occlusion hole reaches the edge, and takes no part
+        pieces = max(1, int(0.7 * length / band))
+        piece = np.floor((t / length - 0.15) / 0.7 * pieces).astype(np.int64)
+        middle = (piece >= 0) & (piece < pieces)
+        inner = np.bincount(piece[middle & (s > -band) & (s <= -band / 2)], minlength=pieces)
+        near = np.bincount(piece[middle & (s > -band / 2) & (s < band)], minlength=pieces)
+        whole = (inner >= HOLE_SHARE * inner.max()) & (near >= HOLE_SHARE * near.max())
+        span = 0.7 * length * whole.sum() / pieces
+        if inner[whole].sum() < 10:
             shifted.append((a, along, 0.0))
             continue
-        density = inner.sum() / (span * band / 2)          # points per unit area inside
-        edge = -band / 2 + near.sum() / (density * span)   # mass balance
+        density = inner[whole].sum() / (span * band / 2)          # points per unit area inside
+        edge = -band / 2 + near[whole].sum() / (density * span)   # mass balance
         shifted.append((a + edge * outward, along, edge))
     result = []
     for i in range(count):

@@ -22,11 +22,14 @@
    smoothed outline strays more than d_max / 2 outside the lines' polygon, the
    corners come from a Douglas-Peucker simplification (tolerance d_max / 3)
    whose edges are refitted by least squares instead.  An outline dipping
-   inside is a notch the polygon bridges: a scanner's gap at an edge.
+   inside is a notch the polygon bridges: a scanner's gap at an edge.  Reflex
+   corners whose outline dips along a circle while the edge goes on beside it
+   are an occlusion hole's notch and go too (bridged_notches).
 5. Once the corners are known (from either), each edge's line is fitted again
    to all of the smoothed ring along it (away from its rounded corners and
-   notches, trimmed of outliers), and the corners move to the new crossings:
-   noise breaks an edge into runs, and a short run's line is tilted.
+   notches and their shoulders, trimmed of outliers), and the corners move to
+   the new crossings: noise breaks an edge into runs, and a short run's line
+   is tilted.
 
 Rings run with the region on their left (exterior counter-clockwise, holes
 clockwise), so normals point out of the region.
@@ -48,6 +51,8 @@ MERGE_SPREAD = 2.5  # runs merge when one line fits them within this factor of t
 RUN_EXTENT = 1.5   # shortest run of edge vertices that makes an edge line, in d_max
 CORNER_REACH = 3.0  # farthest a corner lies from the ends of its two runs, in their gap (>= d_max)
 REFIT_ROUNDS = 5    # most trimmed refits of an edge line (the inliers repeat after two or three)
+RIM_SPREAD = 1 / 6  # RMS distance of a hole's rim from its circle, in d_max (half the simplification's
+                    # tolerance: the rim's chords stray up to a third of d_max from it)
 
 
 @dataclass(frozen=True)
@@ -79,8 +84,11 @@ def straighten_ring(ring: np.ndarray, settings: StraightenSettings) -> np.ndarra
         corners = simplified_corners(moved, settings.d_max)
         if corners is None:
             return None
-    # jogs go before the refit, which would otherwise fit each side of a jog on its own
+    # jogs and notches go before the refit, which would otherwise fit each side of them on its own
     corners = _clean(corners, settings.d_max)
+    if corners is None:
+        return None
+    corners = _clean(bridged_notches(corners, moved, settings), settings.d_max)
     return None if corners is None else _clean(refit_edges(corners, moved, settings.d_max), settings.d_max)
 
 
@@ -90,7 +98,9 @@ def refit_edges(corners: np.ndarray, ring: np.ndarray, d_max: float) -> np.ndarr
     A run of edge vertices may cover only part of its edge (noise breaks the rest into pieces
     too short or too turned to count), and a short run's line is tilted by the noise. The
     thesis fits its lines to the edge vertices (5.4.3); once the corners are known, all of the
-    smoothed ring along an edge, away from its rounded corners, belongs to that edge.
+    smoothed ring along an edge, away from its rounded corners and the notches it bridges,
+    belongs to that edge; where a notch is a hole's rim (on a circle), nor does the outline
+    within d_max of it, where it leaves the edge for the rim.
     """
     count = len(corners)
     start, end = corners, np.roll(corners, -1, axis=0)
@@ -103,12 +113,15 @@ def refit_edges(corners: np.ndarray, ring: np.ndarray, d_max: float) -> np.ndarr
     distance = np.where(t < 0, np.linalg.norm(rel, axis=2),
                         np.where(t > length, np.linalg.norm(ring[:, None] - end[None], axis=2), np.abs(outward)))
     nearest = np.argmin(distance, axis=1)
+    step = np.median(np.linalg.norm(ring - np.roll(ring, 1, axis=0), axis=1))
+    shoulder = int(min(MAX_WINDOW, np.ceil(d_max / max(step, 1e-12))))
     lines = []
     for k in range(count):
         margin = min(d_max / 2, length[k] / 4)       # the smooth regions round a corner this far
         # a notch, where the outline dips inside, is a scanner's gap the edge bridges (as in _departure)
         mine = (nearest == k) & (t[:, k] > margin) & (t[:, k] < length[k] - margin) \
-            & (outward[:, k] >= -DEPARTURE * d_max)
+            & (outward[:, k] >= -DEPARTURE * d_max) \
+            & ~_widened(_rims((nearest == k) & (outward[:, k] < -d_max / 3), ring, d_max), shoulder)
         lines.append(_robust_line(ring[mine], unit[k]) if mine.sum() >= 3 else (start[k], unit[k]))
     refitted = corners.copy()
     for k in range(count):
@@ -117,6 +130,134 @@ def refit_edges(corners: np.ndarray, ring: np.ndarray, d_max: float) -> np.ndarr
         if corner is not None and np.linalg.norm(corner - corners[k]) <= d_max:
             refitted[k] = corner
     return refitted
+
+
+def _widened(flags: np.ndarray, reach: int) -> np.ndarray:
+    """(V,) ring flags, each set one also setting the ``reach`` vertices on either side of it."""
+    reach = min(reach, (len(flags) - 1) // 2)
+    padded = np.r_[flags[len(flags) - reach:], flags, flags[:reach]].astype(np.int64)
+    total = np.r_[0, np.cumsum(padded)]
+    return total[2 * reach + 1:] - total[:len(flags)] > 0
+
+
+def _rims(notch: np.ndarray, ring: np.ndarray, d_max: float) -> np.ndarray:
+    """(V,) the ``notch`` vertices of ``ring`` in runs that are an occlusion hole's rim (_is_rim)."""
+    rims = np.zeros(len(ring), dtype=bool)
+    if notch.all():
+        return rims
+    for run in _cyclic_runs(notch):
+        rims[run] = _is_rim(ring[run], d_max)
+    return rims
+
+
+def _is_rim(points: np.ndarray, d_max: float) -> bool:
+    """Whether (n, 2) vertices of an outline dipping inside an edge are an occlusion hole's rim:
+    five or more (a circle's fit is then checked) on one circle within ``RIM_SPREAD`` x d_max."""
+    return len(points) >= 5 and _circle_spread(points) <= RIM_SPREAD * d_max
+
+
+def bridged_notches(corners: np.ndarray, ring: np.ndarray, settings: StraightenSettings) -> np.ndarray:
+    """``corners`` (k, 2) less each run of reflex corners that is an occlusion hole's notch, the
+    corners beside it moved onto the ring.
+
+    Where the ball of an occluder's shadow cuts into a face at its edge, the outline (``ring``,
+    (V, 2)) dips inside along the circle the ball leaves on the plane, and the simplification
+    gives the dip chords that end in reflex corners; their lines meet the straight edges beside
+    them beyond the face, at acute angles.  A notch is bridged when the outline along it lies on
+    one circle (within ``RIM_SPREAD`` x d_max) and runs on along the bridge's line (within a third
+    of d_max of it) for d_max or more beyond the rim: the face's edge goes on past the hole.  A
+    real notch (a recess, a dormer at the eaves) has straight sides, a rounded corner no edge
+    going on beside it.  Nor is a notch bridged where the hole took a corner of the face
+    (_takes_a_corner): the bridge would cut the corner off.  (Beyond the thesis, whose scans had
+    no occlusion holes at edges.)
+    """
+    corners = corners.copy()
+    while len(corners) > 4:
+        before = corners - np.roll(corners, 1, axis=0)
+        after = np.roll(corners, -1, axis=0) - corners
+        reflex = before[:, 0] * after[:, 1] - before[:, 1] * after[:, 0] < 0
+        if not reflex.any() or reflex.all():
+            break
+        notch = next((run for run in _cyclic_runs(reflex)
+                      if len(corners) - len(run) >= 3 and _is_hole_notch(corners, run, ring, settings)),
+                     None)
+        if notch is None:
+            break
+        # the corners beside the notch may be crossings with its chords' lines, beyond the face:
+        # with the chords gone they go back onto the outline, and the refit crosses the bridge
+        for k in (notch[0] - 1, notch[-1] + 1):
+            k %= len(corners)
+            corners[k] = ring[np.argmin(np.linalg.norm(ring - corners[k], axis=1))]
+        corners = np.delete(corners, notch, axis=0)
+    return corners
+
+
+def _is_hole_notch(corners: np.ndarray, run: np.ndarray, ring: np.ndarray, settings: StraightenSettings) -> bool:
+    """Whether the reflex corners ``run`` (indices into ``corners``) are a hole's notch (see
+    bridged_notches): a circular rim between the convex corners beside them, the outline running
+    on along the bridge's line beyond it."""
+    d_max, count = settings.d_max, len(corners)
+    origin = corners[(run[0] - 1) % count]
+    bridge = corners[(run[-1] + 1) % count] - origin
+    unit = bridge / max(np.linalg.norm(bridge), 1e-12)
+    if _takes_a_corner(corners, run, unit, d_max):
+        return False
+    first = int(np.argmin(np.linalg.norm(ring - origin, axis=1)))
+    last = int(np.argmin(np.linalg.norm(ring - corners[(run[-1] + 1) % count], axis=1)))
+    span = np.arange(first, last if last > first else last + len(ring)) % len(ring)
+    # the ring's vertices along the notch that dip inside the bridge by more than straightening's
+    # tolerance: the rim, without the edge
+    depth = _left_of(unit, ring - origin)
+    rim = span[depth[span] > d_max / 3]
+    if not _is_rim(ring[rim], d_max):
+        return False
+    # the outline along the bridge's line from either end of the rim on, as far as it stays on it
+    on = np.abs(depth) <= d_max / 3
+    carried = 0.0
+    for end, step in ((rim[0], -1), (rim[-1], 1)):
+        k = (end + step) % len(ring)
+        for _ in range(len(ring)):
+            if not on[k]:
+                break
+            carried = max(carried, abs((ring[k] - ring[end]) @ unit))
+            k = (k + step) % len(ring)
+    return carried >= d_max
+
+
+def _takes_a_corner(corners: np.ndarray, run: np.ndarray, unit: np.ndarray, d_max: float) -> bool:
+    """Whether the notch ``run`` (reflex corner indices) is where a hole took one of the face's
+    corners: the lines of the edges before and after it cross beside the bridge (unit direction
+    ``unit``), more than a third of d_max (straightening's tolerance) outside it.  The bridge would
+    be a chord cutting the corner off, which no neighbouring face's edge follows; a notch within
+    one straight edge has its neighbour edges' lines along the bridge or crossing on it (at a
+    corner of the face the bridge ends in), or far beyond its ends (nearly parallel edges)."""
+    count = len(corners)
+    before, origin = corners[(run[0] - 2) % count], corners[(run[0] - 1) % count]
+    after, beyond = corners[(run[-1] + 1) % count], corners[(run[-1] + 2) % count]
+    incoming, outgoing = origin - before, beyond - after
+    crossing = _crossing(origin, incoming / max(np.linalg.norm(incoming), 1e-12),
+                         after, outgoing / max(np.linalg.norm(outgoing), 1e-12))
+    if crossing is None:
+        return False
+    along = (crossing - origin) @ unit
+    # beside the bridge, not far along the lines of nearly parallel edges
+    return 0 <= along <= np.linalg.norm(after - origin) and -_left_of(unit, crossing - origin) > d_max / 3
+
+
+def _left_of(unit: np.ndarray, rel: np.ndarray) -> np.ndarray:
+    """Signed distance of offsets ``rel`` (..., 2) to the left of the direction ``unit`` (2,)."""
+    return unit[0] * rel[..., 1] - unit[1] * rel[..., 0]
+
+
+def _circle_spread(points: np.ndarray) -> float:
+    """RMS distance of (n, 2) points from their algebraic least-squares circle (Kasa's fit)."""
+    centre0 = points.mean(axis=0)
+    rel = points - centre0
+    system = np.column_stack([2 * rel, np.ones(len(rel))])
+    solution, *_ = np.linalg.lstsq(system, (rel ** 2).sum(axis=1), rcond=None)
+    centre = solution[:2]
+    radius = np.sqrt(max(solution[2] + centre @ centre, 0.0))
+    return float(np.sqrt(np.mean((np.linalg.norm(rel - centre, axis=1) - radius) ** 2)))
 
 
 def _robust_line(points: np.ndarray, direction: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
