@@ -218,9 +218,11 @@ def _reconstruct(cloud: PointCloud, debug_dir, progress, **params) -> Reconstruc
     noise = _noise(points, labels, planes)
     band = resolved["epsilon"] + 3 * noise
     # panes within their walls' bands (recon.panes) become segments of their own once the walls'
-    # planes are regularized (a pane is parallel to its wall)
+    # planes are regularized (a pane is parallel to its wall): in phase 1's soup only, since the
+    # snap sees walls whole and the openings stage models their panes in the closed model (finding
+    # them for the soup too cost a snapped house a third of its time, 0.5 s of 1.5)
     panes = recessed_panes(planes, members, labels, points, normals, noise, band, int(resolved["min_points"]),
-                           spacing) if settings.openings else []
+                           spacing) if settings.openings and not settings.snap else []
     segments = labels.copy()
     for k, pane in enumerate(panes):
         segments[pane.members] = len(planes) + k
