@@ -121,7 +121,7 @@ class Reconstruction:
     """The model (``mesh``, snapped and closed unless snapping was off) and how it was made."""
 
     polygons: list[PlanarPolygon]             # the model's polygons (the soup when not snapped)
-    soup: list[PlanarPolygon]                 # phase 1's coarse polygons (recessed panes' too: recon.panes)
+    soup: list[PlanarPolygon]                 # phase 1's coarse polygons (with snap=False recessed panes' too)
     mesh: PolygonMesh                         # what is written: welded and closed when snapped
     segments: np.ndarray                      # (N,) segment per point, -1 unclaimed
     planes: list[Plane]                       # one per segment
@@ -232,7 +232,6 @@ def _reconstruct(cloud: PointCloud, debug_dir, progress, **params) -> Reconstruc
 
     straighten = StraightenSettings(resolved["d_max"], settings.sigma_degrees, settings.lam, settings.mu)
     soup: list[PlanarPolygon] = []        # phase 1's: every segment outlined from its own points
-    polygons: list[PlanarPolygon] = []    # what the snap gets
     boundary_seconds = 0.0
     pictures = _debug_folder(debug_dir)
     drawings = []
@@ -250,14 +249,6 @@ def _reconstruct(cloud: PointCloud, debug_dir, progress, **params) -> Reconstruc
         if pictures:
             drawings.append((segment, flat, [shape for shape, _ in components],
                              [ring for p in made for ring in (p.exterior, *p.holes)]))
-        if segment < len(planes):
-            if len(index) < len(members[segment]):
-                # the snap sees a wall whole: its panes, within the noise, are the openings stage's to
-                # model in the closed model (recon.recesses)
-                made, _, _, seconds_spent = segment_polygons(plane, points[members[segment]], segment, polygonize,
-                                                             lines)
-                boundary_seconds += seconds_spent
-            polygons += made
     seconds["boundaries"] = boundary_seconds
     lap("straightening")
     seconds["straightening"] -= boundary_seconds
@@ -267,7 +258,7 @@ def _reconstruct(cloud: PointCloud, debug_dir, progress, **params) -> Reconstruc
         debug.draw_segments(cloud, segments, pictures / "segments.png")
         lap("debug pictures")
     model, mesh, snapping = soup, soup_to_mesh(soup), None
-    if settings.snap and polygons:
+    if settings.snap and soup:   # snapped runs have no panes: every wall is whole
         report("snapping", 0.6)
         resolved["r_max"] = settings.r_max or max(0.04 * diagonal, 5 * spacing)
 
@@ -292,14 +283,14 @@ def _reconstruct(cloud: PointCloud, debug_dir, progress, **params) -> Reconstruc
                                     resolved["cluster_epsilon"], normal_threshold=settings.normal_threshold
                                     ) if settings.openings and small else set()
         left_out = plates.keys() | on_plates | reveals
-        snapped = snapped_soup([p for p in polygons if p.segment not in left_out])
+        snapped = snapped_soup([p for p in soup if p.segment not in left_out])
         if plates and not _closes(snapped):
-            plates, snapped = {}, snapped_soup([p for p in polygons if p.segment not in reveals])   # as before
+            plates, snapped = {}, snapped_soup([p for p in soup if p.segment not in reveals])   # as before
         if small and not snapped.report["watertight"]:
             # the small faces are phase 1's second look (recon.small_faces): a building that closes
             # without them is not left open for them (balconies scanned without oriented normals,
             # where no plate takes their slab edges out of the snap)
-            without = snapped_soup([p for p in polygons if p.segment not in plates and p.segment not in small])
+            without = snapped_soup([p for p in soup if p.segment not in plates and p.segment not in small])
             if without.report["watertight"]:
                 snapped = without
                 snapped.report["small_faces_dropped"] = len(small)
@@ -316,7 +307,7 @@ def _reconstruct(cloud: PointCloud, debug_dir, progress, **params) -> Reconstruc
             snapping["openings"] = opened.report()
             if plates:
                 # faces of blocks and walls within 3 sigma are one plane
-                protruded = model_protrusions(mesh, plate_pieces(polygons, plates, points, 3 * noise), points,
+                protruded = model_protrusions(mesh, plate_pieces(soup, plates, points, 3 * noise), points,
                                               normals, noise, reach=3 * noise,
                                               spare=np.flatnonzero((labels < 0) | np.isin(labels, list(on_plates))))
                 if protruded.modeled:
